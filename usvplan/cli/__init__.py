@@ -1,0 +1,125 @@
+"""The ``usvplan`` command line: parses, calls the library, prints.
+
+Every command lives in a module of its own; this one holds the application,
+the one-line error reporting and the exit codes:
+
+* 0 success;
+* 1 a planning failure (or an unexpected error);
+* 2 a bad argument or input file;
+* 3 the plan covers less than ``--min-coverage``.
+
+Messages go to stderr as ``usvplan: error: ...`` or ``usvplan: warning: ...``,
+one line each; stdout carries only data (``--json``, ``-o -``). Set
+``USVPLAN_DEBUG=1`` for a traceback on unexpected errors.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import traceback
+import warnings
+from collections.abc import Sequence
+from typing import TextIO
+
+import typer
+
+from usvplan import __version__
+from usvplan.errors import EXIT_FAILURE, EXIT_USAGE, UsvplanError, UsvplanWarning
+
+app = typer.Typer(
+    name="usvplan",
+    help="Plan maritime search routes for unmanned surface vehicles.",
+    no_args_is_help=True,
+    add_completion=True,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+    context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100},
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"usvplan {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
+    ),
+) -> None:
+    """Plan maritime search routes for unmanned surface vehicles."""
+
+
+def _register() -> None:
+    from usvplan.cli import chart  # noqa: F401  (registers the command)
+
+
+def echo_err(message: str, stream: TextIO | None = None) -> None:
+    """One line to stderr."""
+    print(message, file=stream or sys.stderr, flush=True)
+
+
+def _show_warning(message: Warning | str, category: type[Warning], *args: object, **kwargs: object) -> None:
+    if issubclass(category, UsvplanWarning):
+        echo_err(f"usvplan: warning: {message}")
+    else:
+        echo_err(f"usvplan: warning: {category.__name__}: {message}")
+
+
+def _click_kinds(exc: BaseException) -> set[str]:
+    """Class names in an exception's ancestry.
+
+    Typer re-exports click's exceptions under a private module in recent
+    releases and click's own in older ones; matching by name handles both.
+    """
+    return {cls.__name__ for cls in type(exc).__mro__}
+
+
+def _usage_message(exc: Exception) -> str:
+    """Click's message for a usage error, with the command to ask for help."""
+    fmt = getattr(exc, "format_message", None)
+    message = fmt() if callable(fmt) else str(exc)
+    ctx = getattr(exc, "ctx", None)
+    name = getattr(getattr(ctx, "command", None), "name", None)
+    if name and name != "usvplan":
+        return f"{message} (see usvplan {name} --help)"
+    return f"{message} (see usvplan --help)"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; return the exit code (the console script exits with it)."""
+    _register()
+    args = list(sys.argv[1:] if argv is None else argv)
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", UsvplanWarning)
+        warnings.showwarning = _show_warning  # type: ignore[assignment]
+        try:
+            result = app(args=args, prog_name="usvplan", standalone_mode=False)
+        except UsvplanError as exc:
+            echo_err(f"usvplan: error: {exc}")
+            return exc.exit_code
+        except KeyboardInterrupt:
+            echo_err("usvplan: interrupted")
+            return 130
+        except Exception as exc:
+            kinds = _click_kinds(exc)
+            if "Exit" in kinds:
+                return int(getattr(exc, "exit_code", 0))
+            if "Abort" in kinds:
+                echo_err("usvplan: aborted")
+                return 130
+            if "NoArgsIsHelpError" in kinds:
+                echo_err(_usage_message(exc).rsplit(" (see", 1)[0].rstrip())
+                return EXIT_USAGE
+            if "ClickException" in kinds:
+                echo_err(f"usvplan: error: {_usage_message(exc)}")
+                return int(getattr(exc, "exit_code", EXIT_USAGE)) or EXIT_USAGE
+            # The last line of defence: one line, no traceback.
+            if os.environ.get("USVPLAN_DEBUG"):
+                traceback.print_exc()
+            echo_err(f"usvplan: internal error: {type(exc).__name__}: {exc} (USVPLAN_DEBUG=1 shows a traceback)")
+            return EXIT_FAILURE
+    return int(result) if isinstance(result, int) else 0

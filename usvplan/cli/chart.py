@@ -1,0 +1,138 @@
+"""``usvplan chart``: charts and a search area to a binary grid world GeoTIFF."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from usvplan.cli import app, echo_err
+from usvplan.cli import options as o
+from usvplan.errors import ParameterError
+from usvplan.io.atomic import OutputSet
+from usvplan.io.gridfile import write_grid_png, write_grid_tiff
+from usvplan.io.inputs import WorldRequest, load_world
+from usvplan.world import GridWorld
+
+GRID_CHOICES = ("water", "reachable", "safe")
+
+
+@app.command("chart")
+def chart_command(
+    charts: Annotated[
+        list[Path],
+        typer.Argument(
+            metavar="CHART...",
+            help="Charts: vector land/coastline (GeoPackage, shapefile, GeoJSON, FlatGeobuf...), "
+            "raster (GeoTIFF, BSB/KAP) or S-57 ENC cells (.000). Obstacles combine.",
+            show_default=False,
+        ),
+    ],
+    area: Annotated[
+        str,
+        typer.Option("--area", "-a", metavar="AREA", help="Search area polygon file (any GDAL vector format; - for stdin)."),
+    ],
+    output: Annotated[
+        Path, typer.Option("--output", "-o", metavar="GRID.tif", help="GeoTIFF to write (uint8: 0 obstacle, 1 water, 255 no data).")
+    ],
+    png: Annotated[
+        Path | None, typer.Option("--png", metavar="PREVIEW.png", help="Also write a PNG preview of the grid.")
+    ] = None,
+    grid: Annotated[
+        str,
+        typer.Option(
+            "--grid",
+            metavar="water|reachable|safe",
+            help="Which free cells the GeoTIFF marks 1: charted water, water connected to the area's sea, "
+            "or water beyond the safety distance.",
+        ),
+    ] = "water",
+    as_json: Annotated[bool, typer.Option("--json", help="Print the figures as JSON on stdout.")] = False,
+    resolution: o.Resolution = o.DEFAULT_RESOLUTION_M,
+    safety: o.Safety = o.DEFAULT_SAFETY_M,
+    sensor_range: o.SensorRange = o.DEFAULT_SENSOR_RANGE_M,
+    margin: o.Margin = None,
+    max_cells: o.MaxCells = o.DEFAULT_MAX_CELLS,
+    crs: o.Crs = None,
+    area_crs: o.AreaCrs = None,
+    layer: o.Layer = None,
+    band: o.Band = 1,
+    water_values: o.WaterValues = None,
+    land_values: o.LandValues = None,
+    threshold: o.Threshold = None,
+    otsu: o.Otsu = False,
+    water_side: o.WaterSide = "above",
+    land_color: o.LandColor = None,
+    water_color: o.WaterColor = None,
+    color_tolerance: o.ColorTolerance = o.DEFAULT_COLOR_TOLERANCE,
+    min_speck: o.MinSpeck = None,
+    min_depth: o.MinDepth = 0.0,
+    hazard_radius: o.HazardRadius = 10.0,
+    no_structures: o.NoStructures = False,
+    overwrite: o.Overwrite = False,
+) -> None:
+    """Rasterise charts into the binary grid world around a search area.
+
+    Reprojects every input into the local metric CRS, writes the grid as a
+    GeoTIFF and prints cells, water, land and reachable water inside the
+    area to stderr.
+    """
+    if grid not in GRID_CHOICES:
+        raise ParameterError(f"--grid must be one of {', '.join(GRID_CHOICES)}, not {grid!r}")
+    outputs = OutputSet(overwrite=overwrite)
+    outputs.check(output)
+    if png is not None:
+        outputs.check(png)
+    request = WorldRequest(
+        area=area,
+        charts=o.existing_files(charts),
+        chart_options=o.chart_options(
+            layer=layer,
+            band=band,
+            water_values=water_values,
+            land_values=land_values,
+            threshold=threshold,
+            otsu=otsu,
+            water_side=water_side,
+            land_color=land_color,
+            water_color=water_color,
+            color_tolerance=color_tolerance,
+            min_speck=min_speck,
+            min_depth=min_depth,
+            hazard_radius=hazard_radius,
+            no_structures=no_structures,
+        ),
+        grid=o.grid_params(
+            resolution=resolution, sensor_range=sensor_range, safety=safety, margin=margin, max_cells=max_cells
+        ),
+        safety_m=safety,
+        crs=crs,
+        area_crs=area_crs,
+    )
+    loaded = load_world(request)
+    for c in loaded.charts:
+        echo_err(f"usvplan: {c.source}: {c.description}")
+    with outputs.transaction():
+        write_grid_tiff(outputs.stage(output), loaded.world, grid)
+        if png is not None:
+            write_grid_png(outputs.stage(png), loaded.world)
+    _print_stats(loaded.world, as_json)
+
+
+def _print_stats(world: GridWorld, as_json: bool) -> None:
+    s = world.stats()
+    km2 = 1e-6
+    echo_err(f"cells               {s.cells} ({s.cols} x {s.rows} at {s.resolution_m:g} m, {s.crs})")
+    echo_err(f"area_km2            {s.area_m2 * km2:.3f}")
+    echo_err(f"water_km2           {s.water_m2 * km2:.3f}")
+    echo_err(f"land_km2            {s.land_m2 * km2:.3f}")
+    if s.nodata_m2:
+        echo_err(f"nodata_km2          {s.nodata_m2 * km2:.3f}")
+    echo_err(f"reachable_water_km2 {s.reachable_water_m2 * km2:.3f}")
+    echo_err(f"navigable_water_km2 {s.navigable_water_m2 * km2:.3f} (safety {s.safety_m:g} m)")
+    if as_json:
+        json.dump(s.as_dict(), sys.stdout, indent=2, sort_keys=True)
+        sys.stdout.write("\n")

@@ -1,0 +1,292 @@
+"""Options shared by the commands, and their conversion to parameter sets.
+
+Each option is an ``Annotated`` alias so that ``usvplan chart`` and
+``usvplan plan`` declare the same flag with the same help, unit and default.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from usvplan.errors import ParameterError
+from usvplan.params import (
+    RGB,
+    ChartOptions,
+    EncOptions,
+    GridParams,
+    RasterOptions,
+    require_non_negative,
+    require_positive,
+)
+
+CHARTS = "Chart options"
+GRID = "Grid options"
+RASTER = "Raster chart options"
+ENC = "S-57 ENC options"
+OUTPUT = "Output options"
+
+AreaCrs = Annotated[
+    str | None,
+    typer.Option("--area-crs", metavar="CRS", help="CRS of an area file that has none (e.g. EPSG:4326).", rich_help_panel=CHARTS),
+]
+Crs = Annotated[
+    str | None,
+    typer.Option(
+        "--crs",
+        metavar="CRS",
+        help="Planning CRS, projected in metres. Default: the UTM zone of the area's centroid.",
+        rich_help_panel=GRID,
+    ),
+]
+Layer = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--layer",
+        metavar="NAME",
+        help="Vector chart layer to read; repeat for several. Default: every layer with geometry.",
+        rich_help_panel=CHARTS,
+    ),
+]
+Resolution = Annotated[
+    float, typer.Option("--resolution", "-r", metavar="M", help="Grid cell size, metres.", rich_help_panel=GRID)
+]
+Safety = Annotated[
+    float,
+    typer.Option(
+        "--safety",
+        metavar="M",
+        help="Safety distance D_safe the vehicle keeps from obstacles, metres.",
+        rich_help_panel=GRID,
+    ),
+]
+SensorRange = Annotated[
+    float,
+    typer.Option(
+        "--sensor-range",
+        metavar="M",
+        help="Range R of the vehicle's obstacle sensor, metres; the grid margin is at least this.",
+        rich_help_panel=GRID,
+    ),
+]
+Margin = Annotated[
+    float | None,
+    typer.Option(
+        "--margin",
+        metavar="M",
+        help="Grid margin beyond the area's bounds, metres. Default and minimum: sensor range + safety.",
+        rich_help_panel=GRID,
+    ),
+]
+MaxCells = Annotated[
+    int,
+    typer.Option("--max-cells", metavar="N", help="Refuse grids with more cells than this.", rich_help_panel=GRID),
+]
+Band = Annotated[
+    int, typer.Option("--band", metavar="N", help="Raster band for values, threshold and Otsu.", rich_help_panel=RASTER)
+]
+WaterValues = Annotated[
+    str | None,
+    typer.Option(
+        "--water-values",
+        metavar="V,V...",
+        help="Raster pixel values that are water (comma-separated).",
+        rich_help_panel=RASTER,
+    ),
+]
+LandValues = Annotated[
+    str | None,
+    typer.Option(
+        "--land-values",
+        metavar="V,V...",
+        help="Raster pixel values that are land (comma-separated).",
+        rich_help_panel=RASTER,
+    ),
+]
+Threshold = Annotated[
+    float | None,
+    typer.Option(
+        "--threshold",
+        metavar="T",
+        help="Band value separating water from land (see --water-side); on a palette chart, the blue channel.",
+        rich_help_panel=RASTER,
+    ),
+]
+Otsu = Annotated[
+    bool,
+    typer.Option("--otsu", help="Choose the threshold by Otsu's method.", rich_help_panel=RASTER),
+]
+WaterSide = Annotated[
+    str,
+    typer.Option(
+        "--water-side",
+        metavar="above|below",
+        help="With a threshold: water is above (brighter) or below it.",
+        rich_help_panel=RASTER,
+    ),
+]
+LandColor = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--land-color",
+        metavar="COLOUR",
+        help="Land fill colour of a raster chart, #rrggbb or r,g,b; repeat for several. Default: NOAA chart tints.",
+        rich_help_panel=RASTER,
+    ),
+]
+WaterColor = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--water-color",
+        metavar="COLOUR",
+        help="Water fill colour of a raster chart, #rrggbb or r,g,b; repeat for several. Default: white and NOAA blue.",
+        rich_help_panel=RASTER,
+    ),
+]
+ColorTolerance = Annotated[
+    float,
+    typer.Option(
+        "--color-tolerance",
+        metavar="D",
+        help="Largest RGB distance from a fill colour; farther pixels are ink (text, soundings).",
+        rich_help_panel=RASTER,
+    ),
+]
+MinSpeck = Annotated[
+    float | None,
+    typer.Option(
+        "--min-speck",
+        metavar="M2",
+        help="Remove land specks and water holes smaller than this, square metres. "
+        "Default: 400 for colours and thresholds, 0 for explicit values.",
+        rich_help_panel=RASTER,
+    ),
+]
+MinDepth = Annotated[
+    float,
+    typer.Option(
+        "--min-depth",
+        metavar="M",
+        help="ENC depth areas shallower than this (DRVAL1, metres) are obstacles: the vehicle's draft plus margin.",
+        rich_help_panel=ENC,
+    ),
+]
+HazardRadius = Annotated[
+    float,
+    typer.Option(
+        "--hazard-radius",
+        metavar="M",
+        help="Radius of point hazards (ENC OBSTRN, WRECKS, UWTROC; points in vector charts), metres.",
+        rich_help_panel=ENC,
+    ),
+]
+NoStructures = Annotated[
+    bool,
+    typer.Option(
+        "--no-structures",
+        help="Do not treat ENC shoreline constructions, pontoons and hulks as obstacles.",
+        rich_help_panel=ENC,
+    ),
+]
+Overwrite = Annotated[
+    bool, typer.Option("--overwrite", help="Replace existing output files.", rich_help_panel=OUTPUT)
+]
+
+DEFAULT_RESOLUTION_M = 10.0
+DEFAULT_SAFETY_M = 20.0
+DEFAULT_SENSOR_RANGE_M = 200.0
+DEFAULT_MAX_CELLS = 60_000_000
+DEFAULT_COLOR_TOLERANCE = 40.0
+
+
+def parse_values(text: str | None, option: str) -> tuple[float, ...]:
+    """``"1,8"`` -> ``(1.0, 8.0)``."""
+    if text is None or not text.strip():
+        return ()
+    out = []
+    for item in text.split(","):
+        item = item.strip()
+        try:
+            v = float(item)
+        except ValueError:
+            raise ParameterError(f"{option}: {item!r} is not a number") from None
+        if not math.isfinite(v):
+            raise ParameterError(f"{option}: {item!r} is not a finite number")
+        out.append(v)
+    return tuple(out)
+
+
+def parse_color(text: str, option: str) -> RGB:
+    """``"#f4e8c1"``, ``"f4e8c1"`` or ``"244,232,193"`` -> ``(244, 232, 193)``."""
+    t = text.strip()
+    m = re.fullmatch(r"#?([0-9a-fA-F]{6})", t)
+    if m:
+        h = m.group(1)
+        return (int(h[0:2], 16), int(h[2:4], 16), int(h[4:6], 16))
+    parts = [p.strip() for p in t.split(",")]
+    if len(parts) == 3 and all(p.isdigit() for p in parts):
+        rgb = tuple(int(p) for p in parts)
+        if all(0 <= c <= 255 for c in rgb):
+            return (rgb[0], rgb[1], rgb[2])
+    raise ParameterError(f"{option}: {text!r} is not a colour (#rrggbb or r,g,b with 0-255)")
+
+
+def chart_options(
+    *,
+    layer: list[str] | None,
+    band: int,
+    water_values: str | None,
+    land_values: str | None,
+    threshold: float | None,
+    otsu: bool,
+    water_side: str,
+    land_color: list[str] | None,
+    water_color: list[str] | None,
+    color_tolerance: float,
+    min_speck: float | None,
+    min_depth: float,
+    hazard_radius: float,
+    no_structures: bool,
+) -> ChartOptions:
+    """Build :class:`ChartOptions` from the parsed flags (validating them)."""
+    raster = RasterOptions(
+        band=band,
+        water_values=parse_values(water_values, "--water-values"),
+        land_values=parse_values(land_values, "--land-values"),
+        threshold=threshold,
+        otsu=otsu,
+        water_side=water_side,  # type: ignore[arg-type]  # validated by RasterOptions
+        land_colors=tuple(parse_color(c, "--land-color") for c in land_color or ()),
+        water_colors=tuple(parse_color(c, "--water-color") for c in water_color or ()),
+        color_tolerance=color_tolerance,
+        min_speck_m2=min_speck,
+    )
+    enc = EncOptions(min_depth_m=min_depth, hazard_radius_m=hazard_radius, structures=not no_structures)
+    return ChartOptions(layers=tuple(layer or ()), raster=raster, enc=enc)
+
+
+def grid_params(*, resolution: float, sensor_range: float, safety: float, margin: float | None, max_cells: int) -> GridParams:
+    """Grid parameters; the margin is at least sensor range + safety."""
+    require_positive(resolution, "--resolution")
+    require_positive(sensor_range, "--sensor-range")
+    require_non_negative(safety, "--safety")
+    floor = sensor_range + safety
+    if margin is None:
+        m = floor
+    else:
+        m = require_non_negative(margin, "--margin")
+        if m < floor:
+            raise ParameterError(
+                f"--margin {margin:g} is less than sensor range + safety ({floor:g} m): "
+                "the vehicle going round an obstacle near the boundary would leave the grid"
+            )
+    return GridParams(resolution_m=resolution, margin_m=m, max_cells=max_cells)
+
+
+def existing_files(paths: list[Path]) -> tuple[str, ...]:
+    """Paths as strings (existence is checked by the readers, with one clear message)."""
+    return tuple(str(p) for p in paths)

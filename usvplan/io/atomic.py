@@ -1,0 +1,92 @@
+"""All-or-nothing output: files are written under temporary names and renamed together.
+
+A command that writes several files stages each one with
+:meth:`OutputSet.stage`, writes to the temporary path it returns, and calls
+:meth:`OutputSet.commit` when everything succeeded. On any error the
+temporary files are removed and the previous outputs, if any, are untouched.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from usvplan.errors import OutputError
+
+
+def _default_mode() -> int:
+    """Permissions a newly created file gets under the current umask (mkstemp uses 0600)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
+class OutputSet:
+    """A group of output files committed together.
+
+    Parameters
+    ----------
+    overwrite
+        Allow replacing existing files; without it an existing output is an
+        error before anything is computed.
+    """
+
+    def __init__(self, overwrite: bool = False) -> None:
+        self.overwrite = overwrite
+        self._staged: list[tuple[Path, Path]] = []
+
+    def check(self, final: str | os.PathLike[str]) -> Path:
+        """Validate an output path now, before the work: its folder exists, it may be written."""
+        path = Path(final)
+        parent = path.parent if str(path.parent) else Path(".")
+        if not parent.is_dir():
+            raise OutputError(f"{path}: folder {parent} does not exist")
+        if path.is_dir():
+            raise OutputError(f"{path}: is a directory")
+        if path.exists() and not self.overwrite:
+            raise OutputError(f"{path}: exists; use --overwrite to replace it")
+        if not os.access(parent, os.W_OK):
+            raise OutputError(f"{path}: folder {parent} is not writable")
+        return path
+
+    def stage(self, final: str | os.PathLike[str]) -> Path:
+        """A temporary path, beside ``final``, to write the output to."""
+        path = self.check(final)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        os.close(fd)
+        self._staged.append((Path(tmp), path))
+        return Path(tmp)
+
+    def commit(self) -> list[Path]:
+        """Rename every staged file to its final name; return the final paths."""
+        done = []
+        mode = _default_mode()
+        for tmp, final in self._staged:
+            os.chmod(tmp, mode)
+            os.replace(tmp, final)
+            done.append(final)
+        self._staged.clear()
+        return done
+
+    def abort(self) -> None:
+        """Remove every staged file (and side files GDAL may have left beside it)."""
+        for tmp, _ in self._staged:
+            for p in (tmp, Path(str(tmp) + ".aux.xml")):
+                try:
+                    p.unlink()
+                except FileNotFoundError:
+                    pass
+        self._staged.clear()
+
+    @contextmanager
+    def transaction(self) -> Iterator[OutputSet]:
+        """Commit on success, abort on any exception."""
+        try:
+            yield self
+        except BaseException:
+            self.abort()
+            raise
+        self.commit()

@@ -1,0 +1,130 @@
+"""Coordinate reference systems: choosing the local metric frame, moving geometry into it.
+
+usvplan plans in one local projected CRS with metre axes (by default the
+WGS 84 UTM zone of the search area's centroid) and converts back to WGS 84
+longitude/latitude once, when writing. Every reader reprojects into the
+local CRS with :func:`to_crs`; nothing below :mod:`usvplan.io` sees degrees.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import shapely
+from pyproj import CRS, Transformer
+from pyproj.exceptions import CRSError
+from shapely.geometry.base import BaseGeometry
+
+from usvplan.errors import ParameterError
+
+WGS84 = CRS.from_epsg(4326)
+
+# Longest edge, in the source CRS's units, left between vertices before a
+# reprojection: straight edges in degrees are curves in UTM, and a 9 km edge
+# bows by metres. 0.005 degrees is about 500 m.
+_MAX_SEGMENT_DEG = 0.005
+_MAX_SEGMENT_M = 500.0
+
+
+def utm_crs_for(lon: float, lat: float) -> CRS:
+    """WGS 84 / UTM zone (EPSG 326zz north, 327zz south) containing a point.
+
+    Parameters
+    ----------
+    lon, lat
+        Degrees, WGS 84.
+
+    Notes
+    -----
+    Includes the Norway (32V) and Svalbard (31X-37X) zone exceptions so the
+    zone matches what charts of those waters use.
+    """
+    if not (math.isfinite(lon) and math.isfinite(lat)) or abs(lat) > 90:
+        raise ParameterError(f"cannot choose a UTM zone for lon {lon}, lat {lat}")
+    lon = ((lon + 180.0) % 360.0) - 180.0
+    zone = int((lon + 180.0) // 6.0) + 1
+    if 56.0 <= lat < 64.0 and 3.0 <= lon < 12.0:
+        zone = 32
+    elif 72.0 <= lat < 84.0 and lon >= 0.0:
+        if lon < 9.0:
+            zone = 31
+        elif lon < 21.0:
+            zone = 33
+        elif lon < 33.0:
+            zone = 35
+        elif lon < 42.0:
+            zone = 37
+    zone = min(max(zone, 1), 60)
+    return CRS.from_epsg((32600 if lat >= 0 else 32700) + zone)
+
+
+def parse_crs(text: str, *, what: str = "--crs", metric: bool = True) -> CRS:
+    """Parse a user-given CRS ("EPSG:32651", a PROJ string, WKT).
+
+    Parameters
+    ----------
+    text
+        The CRS as the user wrote it.
+    what
+        The option name, for the error message.
+    metric
+        Require a projected CRS with metre axes (the planning frame).
+    """
+    try:
+        crs = CRS.from_user_input(text)
+    except CRSError as exc:
+        raise ParameterError(f"{what} {text!r}: not a CRS pyproj understands ({exc})") from None
+    if metric:
+        if not crs.is_projected:
+            raise ParameterError(f"{what} {text!r}: not a projected CRS; planning needs metres")
+        unit = crs.axis_info[0].unit_name if crs.axis_info else ""
+        if unit not in ("metre", "meter"):
+            raise ParameterError(f"{what} {text!r}: axis unit is {unit!r}, planning needs metres")
+    return crs
+
+
+def crs_label(crs: CRS) -> str:
+    """Short stable name of a CRS: ``EPSG:32651`` where it has one, else its name."""
+    epsg = crs.to_epsg()
+    return f"EPSG:{epsg}" if epsg is not None else str(crs.name)
+
+
+@lru_cache(maxsize=64)
+def _transformer(src_wkt: str, dst_wkt: str) -> Transformer:
+    return Transformer.from_crs(CRS.from_wkt(src_wkt), CRS.from_wkt(dst_wkt), always_xy=True)
+
+
+def transformer(src: CRS, dst: CRS) -> Transformer:
+    """A cached always-xy transformer (lon, lat order for geographic CRSs)."""
+    return _transformer(src.to_wkt(), dst.to_wkt())
+
+
+def to_crs(geom: BaseGeometry, src: CRS, dst: CRS, *, densify: bool = True) -> BaseGeometry:
+    """Reproject a shapely geometry, densifying long edges first.
+
+    Parameters
+    ----------
+    geom
+        Geometry in ``src``.
+    src, dst
+        Source and destination CRS.
+    densify
+        Insert vertices so that no edge is longer than about 500 m before
+        projecting, so straight edges in one CRS stay faithful in the other.
+    """
+    if src == dst or geom.is_empty:
+        return geom
+    if densify:
+        step = _MAX_SEGMENT_DEG if src.is_geographic else _MAX_SEGMENT_M
+        geom = shapely.segmentize(geom, step)
+    t = transformer(src, dst)
+
+    def _apply(coords):  # type: ignore[no-untyped-def]
+        x, y = t.transform(coords[:, 0], coords[:, 1])
+        coords = coords.copy()
+        coords[:, 0] = x
+        coords[:, 1] = y
+        return coords
+
+    return shapely.transform(geom, _apply)

@@ -1,0 +1,233 @@
+"""Raster charts: GeoTIFFs and BSB/KAP raster nautical charts, through rasterio.
+
+A raster chart is read in its own pixel grid, binarised there (where chart
+text is crisp; see :mod:`usvplan.binarize`) and handed on as a
+:class:`~usvplan.chart.RasterChart` that the grid world warps onto its cells,
+by the affine transform or, for charts georeferenced only by ground control
+points (many BSB charts), by a polynomial fitted to the GCPs.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import warnings
+
+import numpy as np
+import numpy.typing as npt
+import rasterio
+import shapely
+from affine import Affine
+from pyproj import CRS
+from rasterio.errors import RasterioIOError
+from rasterio.transform import from_gcps
+from rasterio.windows import Window, from_bounds
+from shapely.geometry import Polygon, box
+from shapely.geometry.base import BaseGeometry
+
+from usvplan import binarize
+from usvplan.chart import NODATA, RasterChart
+from usvplan.errors import FileInputError, UsvplanWarning
+from usvplan.io.crs import WGS84, to_crs
+from usvplan.params import RasterOptions
+
+BBox = tuple[float, float, float, float]
+
+
+def open_raster(path: str) -> rasterio.DatasetReader:
+    """Open a raster dataset or raise :class:`FileInputError`."""
+    try:
+        return rasterio.open(path)
+    except RasterioIOError as exc:
+        text = str(exc)
+        if "not recognized as" in text:
+            text = "not a dataset GDAL can read (unknown or damaged format)"
+        raise FileInputError(path, text) from None
+
+
+def _georeferencing(ds: rasterio.DatasetReader, path: str) -> tuple[CRS, Affine | None, tuple[object, ...] | None]:
+    """CRS and transform, or CRS and GCPs, of a dataset."""
+    gcps, gcp_crs = ds.gcps
+    if ds.crs is not None and not ds.transform.is_identity:
+        return CRS.from_user_input(ds.crs.to_wkt()), ds.transform, None
+    if gcps and gcp_crs is not None:
+        if len(gcps) < 3:
+            raise FileInputError(path, f"only {len(gcps)} ground control points; 3 or more are needed")
+        return CRS.from_user_input(gcp_crs.to_wkt()), None, tuple(gcps)
+    raise FileInputError(path, "has no georeferencing (no CRS with a transform, and no ground control points)")
+
+
+def read_raster_chart(path: str, local_crs: CRS, window: BBox, options: RasterOptions) -> RasterChart:
+    """Read and binarise a raster chart.
+
+    Parameters
+    ----------
+    path
+        GeoTIFF, BSB/KAP or any raster GDAL reads.
+    local_crs
+        The planning CRS.
+    window
+        Grid bounds in the local CRS; rasters with an affine transform are
+        read only over this window.
+    options
+        Binarisation options.
+    """
+    with open_raster(path) as ds:
+        crs, transform, gcps = _georeferencing(ds, path)
+        if options.band > ds.count:
+            raise FileInputError(path, f"has {ds.count} band(s), no band {options.band} (--band)")
+        win: Window | None = None
+        if transform is not None:
+            src_bounds = to_crs(box(*window), local_crs, crs).bounds
+            win = from_bounds(*src_bounds, transform=transform).round_offsets().round_lengths()
+            win = win.intersection(Window(0, 0, ds.width, ds.height)) if _overlaps(win, ds) else None
+            if win is None:
+                raise FileInputError(path, "does not overlap the search area")
+            transform = ds.window_transform(win)
+        data = ds.read(window=win)
+        valid = _valid_mask(ds, win)
+        colormap = _colormap(ds)
+        footprint = _footprint(ds, crs, transform, gcps, data.shape[1:], local_crs)
+        pixel_size_m = math.sqrt(footprint.area / (data.shape[1] * data.shape[2])) if footprint.area > 0 else 1.0
+        cutline = ds.tags().get("BSB_CUTLINE")
+    if cutline:
+        ring = parse_cutline(cutline)
+        if ring is None:
+            warnings.warn(f"{path}: ignored an unreadable BSB cutline", UsvplanWarning, stacklevel=2)
+        else:
+            footprint = to_crs(ring, WGS84, local_crs).intersection(footprint)
+    classes, description = _classify(path, data, valid, colormap, options)
+    classes = binarize.resolve_ink(classes)
+    speck_m2 = options.speck_area_m2()
+    if speck_m2 > 0:
+        min_px = int(speck_m2 / (pixel_size_m * pixel_size_m))
+        classes, land_specks, water_specks = binarize.remove_specks(classes, min_px)
+        description += f"; {land_specks} land specks and {water_specks} water holes under {speck_m2:g} m2 removed"
+    return RasterChart(
+        source=path,
+        classes=classes,
+        crs=crs,
+        transform=transform,
+        gcps=gcps,
+        footprint=footprint,
+        pixel_size_m=pixel_size_m,
+        description=description,
+    )
+
+
+def parse_cutline(text: str) -> Polygon | None:
+    """The BSB cutline (GDAL's ``BSB_CUTLINE``: lon/lat WKT, often unclosed) as a polygon."""
+    pairs = re.findall(r"(-?\d+(?:\.\d*)?)\s+(-?\d+(?:\.\d*)?)", text)
+    if len(pairs) < 3:
+        return None
+    poly = Polygon([(float(x), float(y)) for x, y in pairs])
+    if not poly.is_valid:
+        poly = shapely.make_valid(poly)
+        if poly.geom_type != "Polygon":
+            return None
+    return poly if poly.area > 0 else None
+
+
+def _overlaps(win: Window, ds: rasterio.DatasetReader) -> bool:
+    return bool(
+        win.col_off < ds.width and win.row_off < ds.height and win.col_off + win.width > 0 and win.row_off + win.height > 0
+    )
+
+
+def _valid_mask(ds: rasterio.DatasetReader, win: Window | None) -> npt.NDArray[np.bool_]:
+    """Pixels with data: the dataset mask (nodata value, alpha or mask band)."""
+    mask = ds.dataset_mask(window=win)
+    return np.asarray(mask > 0)
+
+
+def _colormap(ds: rasterio.DatasetReader) -> npt.NDArray[np.uint8] | None:
+    """The palette of band 1 as a (256, 3) array, or ``None``."""
+    if ds.colorinterp and ds.colorinterp[0] == rasterio.enums.ColorInterp.palette:
+        try:
+            cmap = ds.colormap(1)
+        except ValueError:
+            return None
+        lut = np.zeros((256, 3), dtype=np.uint8)
+        for k, rgba in cmap.items():
+            if 0 <= k < 256:
+                lut[k] = rgba[:3]
+        return lut
+    return None
+
+
+def _footprint(
+    ds: rasterio.DatasetReader,
+    crs: CRS,
+    transform: Affine | None,
+    gcps: tuple[object, ...] | None,
+    shape: tuple[int, ...],
+    local_crs: CRS,
+) -> BaseGeometry:
+    """The raster's extent as a polygon in the local CRS."""
+    rows, cols = int(shape[0]), int(shape[1])
+    t = transform if transform is not None else from_gcps(list(gcps or ()))
+    corners = [t * (0, 0), t * (cols, 0), t * (cols, rows), t * (0, rows)]
+    return to_crs(Polygon(corners), crs, local_crs)
+
+
+def _classify(
+    path: str,
+    data: npt.NDArray[np.generic],
+    valid: npt.NDArray[np.bool_],
+    colormap: npt.NDArray[np.uint8] | None,
+    o: RasterOptions,
+) -> tuple[npt.NDArray[np.uint8], str]:
+    """First-pass classes (land, water, ink, no data) and a description."""
+    band = data[o.band - 1]
+    if o.uses_values:
+        desc = "values: water " + (",".join(f"{v:g}" for v in o.water_values) or "the rest")
+        desc += ", land " + (",".join(f"{v:g}" for v in o.land_values) or "the rest")
+        return binarize.classify_values(band, valid, o.water_values, o.land_values), desc
+    if o.threshold is not None or o.otsu:
+        if colormap is not None:
+            # Threshold the palette's blue channel: on nautical charts land
+            # fill is yellow-buff (low blue) and water white or blue.
+            values = colormap[band.astype(np.intp), 2].astype(np.float64)
+            what = "palette blue channel"
+        else:
+            values = band.astype(np.float64)
+            what = f"band {o.band}"
+        t = o.threshold if o.threshold is not None else binarize.otsu_threshold(values[valid])
+        how = "Otsu threshold" if o.otsu else "threshold"
+        return (
+            binarize.classify_threshold(values, valid, t, o.water_side),
+            f"{how} {t:g} on {what}, water {o.water_side}",
+        )
+    land = o.land_colors or binarize.NOAA_LAND_COLORS
+    water = o.water_colors or binarize.NOAA_WATER_COLORS
+    if colormap is not None:
+        pal_cls = binarize.classify_palette(colormap, land, water, o.color_tolerance)
+        out = pal_cls[band.astype(np.intp)]
+        out[~valid] = NODATA
+        used = np.unique(band[valid])
+        land_idx = [int(i) for i in used if pal_cls[i] == 0]
+        water_idx = [int(i) for i in used if pal_cls[i] == 1]
+        desc = f"palette colours: land {land_idx}, water {water_idx}, the rest ink"
+        if not land_idx and not water_idx:
+            raise FileInputError(path, "no palette colour is near a land or water colour; give --land-color/--water-color")
+        return out, desc
+    if data.shape[0] >= 3:
+        out = binarize.classify_rgb(data[:3], valid, land, water, o.color_tolerance)
+        return out, "RGB colour classes"
+    raise FileInputError(
+        path,
+        "cannot tell water from land in a single-band raster without a palette; "
+        "give --water-values or --land-values, --threshold or --otsu",
+    )
+
+
+def is_raster(path: str) -> bool:
+    """Whether GDAL opens ``path`` as a raster dataset."""
+    if not os.path.exists(path):
+        return False
+    try:
+        with rasterio.open(path):
+            return True
+    except RasterioIOError:
+        return False

@@ -1,0 +1,368 @@
+"""Vector inputs: search areas, coastline and land charts, unknown obstacles.
+
+Any format GDAL's vector drivers read (GeoJSON, GeoPackage, ESRI shapefile,
+FlatGeobuf...), through pyogrio. Geometry leaves this module in the local
+metric CRS.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import sys
+import warnings
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pyogrio
+import shapely
+from pyogrio.errors import DataLayerError, DataSourceError
+from pyproj import CRS
+from shapely.geometry import GeometryCollection, MultiPolygon, Polygon, box
+from shapely.geometry.base import BaseGeometry
+
+from usvplan.chart import VectorChart
+from usvplan.errors import FileInputError, UsvplanWarning
+from usvplan.io.crs import parse_crs, to_crs
+
+Source = str | os.PathLike[str]
+BBox = tuple[float, float, float, float]
+
+
+def check_readable(path: Source) -> str:
+    """Return ``path`` as a string, or raise :class:`FileInputError` if it cannot be opened."""
+    p = os.fspath(path)
+    if p == "-":
+        return p
+    if not os.path.exists(p):
+        raise FileInputError(p, "no such file")
+    if os.path.isdir(p) and not p.lower().endswith((".gdb", ".gdb/")):
+        raise FileInputError(p, "is a directory, not a file")
+    if not os.access(p, os.R_OK):
+        raise FileInputError(p, "permission denied")
+    return p
+
+
+def _gdal_source(path: str) -> Any:
+    """What pyogrio should open: a path, or stdin's bytes for ``-``."""
+    if path == "-":
+        return io.BytesIO(sys.stdin.buffer.read())
+    return path
+
+
+def list_vector_layers(path: str) -> list[tuple[str, str | None]]:
+    """Layers of a vector dataset as ``(name, geometry type)``; raises if not vector."""
+    try:
+        layers = pyogrio.list_layers(path)
+    except (DataSourceError, DataLayerError) as exc:
+        raise FileInputError(path, _gdal_problem(exc)) from None
+    return [(str(n), None if t is None else str(t)) for n, t in layers]
+
+
+def _gdal_problem(exc: Exception) -> str:
+    text = str(exc).split(";")[0].strip()
+    if "not recognized as" in text and "supported file format" in text:
+        return "not a dataset GDAL can read (unknown or damaged format)"
+    if "No such file" in text:
+        return "no such file"
+    return text.replace(os.linesep, " ")
+
+
+@dataclass(frozen=True, eq=False)
+class Layer:
+    """Geometries of one vector layer in their own CRS."""
+
+    name: str
+    geoms: np.ndarray
+    crs: CRS | None
+    attributes: dict[str, np.ndarray]
+
+
+def read_layer(
+    source: Any,
+    path_label: str,
+    layer: str | int | None = None,
+    bbox: BBox | None = None,
+    columns: Sequence[str] | None = None,
+) -> Layer:
+    """Read one layer's geometries (and some attribute columns).
+
+    Parameters
+    ----------
+    source
+        A path or a file-like object for pyogrio.
+    path_label
+        The path as the user gave it, for messages.
+    layer
+        Layer name or index; ``None`` for the first.
+    bbox
+        ``(minx, miny, maxx, maxy)`` in the layer's CRS: read only features
+        intersecting it.
+    columns
+        Attribute columns to keep (missing ones are skipped).
+    """
+    try:
+        info = pyogrio.read_info(source, layer=layer)
+        if isinstance(source, io.BytesIO):
+            source.seek(0)
+        wanted = [c for c in (columns or []) if c in list(info["fields"])]
+        meta, _, geometry, fields = pyogrio.raw.read(
+            source, layer=layer, bbox=bbox, columns=wanted, read_geometry=True
+        )
+    except (DataSourceError, DataLayerError) as exc:
+        raise FileInputError(path_label, _gdal_problem(exc)) from None
+    crs_text = meta.get("crs")
+    crs = CRS.from_user_input(crs_text) if crs_text else None
+    geoms = shapely.from_wkb(geometry) if geometry is not None else np.empty(0, dtype=object)
+    attrs = {name: np.asarray(col) for name, col in zip(meta.get("fields", []), fields)}
+    name = str(layer) if layer is not None else str(info.get("layer_name", ""))
+    return Layer(name=name, geoms=np.asarray(geoms, dtype=object), crs=crs, attributes=attrs)
+
+
+def layer_bounds(path: str, layer: str | int | None) -> BBox | None:
+    """Total bounds of a layer in its own CRS, or ``None`` for an empty layer."""
+    try:
+        info = pyogrio.read_info(path, layer=layer, force_total_bounds=True)
+    except (DataSourceError, DataLayerError) as exc:
+        raise FileInputError(path, _gdal_problem(exc)) from None
+    b = info.get("total_bounds")
+    if b is None or not np.all(np.isfinite(b)):
+        return None
+    return (float(b[0]), float(b[1]), float(b[2]), float(b[3]))
+
+
+def bbox_in(crs_from: CRS, crs_to: CRS, bounds: BBox) -> BBox:
+    """Bounds of a box of ``crs_from`` expressed in ``crs_to`` (densified edges)."""
+    g = to_crs(box(*bounds), crs_from, crs_to)
+    return tuple(float(v) for v in g.bounds)  # type: ignore[return-value]
+
+
+def polygonal_parts(geoms: Iterable[BaseGeometry | None]) -> list[Polygon]:
+    """Polygons of a mixed geometry sequence (collections exploded, others dropped)."""
+    out: list[Polygon] = []
+    for g in geoms:
+        if g is None or g.is_empty:
+            continue
+        for part in shapely.get_parts(g):
+            if isinstance(part, Polygon):
+                out.append(part)
+            elif isinstance(part, MultiPolygon):
+                out.extend(part.geoms)
+            elif isinstance(part, GeometryCollection):
+                out.extend(polygonal_parts(part.geoms))
+    return out
+
+
+def make_polygonal_valid(geom: BaseGeometry) -> BaseGeometry:
+    """``shapely.make_valid`` keeping only the polygonal result."""
+    fixed = shapely.make_valid(geom)
+    return shapely.union_all(polygonal_parts([fixed]))
+
+
+# --- search areas ---------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class AreaInput:
+    """A search area as read: polygonal geometry in its file's CRS."""
+
+    source: str
+    geometry: BaseGeometry
+    crs: CRS
+
+    def lonlat(self) -> BaseGeometry:
+        """The area in WGS 84 longitude/latitude degrees."""
+        return to_crs(self.geometry, self.crs, CRS.from_epsg(4326))
+
+    def to(self, crs: CRS) -> BaseGeometry:
+        """The area in ``crs`` (metres for the local CRS)."""
+        return to_crs(self.geometry, self.crs, crs)
+
+
+def read_area(path: Source, area_crs: str | None = None, layer: str | None = None) -> AreaInput:
+    """Read a search area: the union of the polygons of a vector file.
+
+    Parameters
+    ----------
+    path
+        Any GDAL vector dataset, or ``-`` for GeoJSON on stdin.
+    area_crs
+        CRS to assume when the file has none (a file with none is an error
+        otherwise).
+    layer
+        Layer to read (default the first).
+
+    Warns
+    -----
+    UsvplanWarning
+        When invalid geometry is repaired or non-polygon features are ignored.
+    """
+    p = check_readable(path)
+    label = "<stdin>" if p == "-" else p
+    lay = read_layer(_gdal_source(p), label, layer=layer)
+    crs = lay.crs
+    if area_crs is not None:
+        given = parse_crs(area_crs, what="--area-crs", metric=False)
+        if crs is not None and crs != given:
+            warnings.warn(f"{label}: --area-crs {area_crs} overrides the file's CRS", UsvplanWarning, stacklevel=2)
+        crs = given
+    if crs is None:
+        raise FileInputError(label, "has no CRS; give it with --area-crs (e.g. --area-crs EPSG:4326)")
+    geoms = [g for g in lay.geoms if g is not None and not g.is_empty]
+    polys = []
+    dropped = 0
+    repaired = 0
+    for g in geoms:
+        parts = polygonal_parts([g])
+        if not parts:
+            dropped += 1
+            continue
+        for part in parts:
+            if not part.is_valid:
+                repaired += 1
+                part = make_polygonal_valid(part)
+            if not part.is_empty:
+                polys.append(part)
+    if dropped:
+        warnings.warn(f"{label}: ignored {dropped} feature(s) that are not polygons", UsvplanWarning, stacklevel=2)
+    if repaired:
+        warnings.warn(f"{label}: repaired {repaired} invalid polygon(s)", UsvplanWarning, stacklevel=2)
+    if not polys:
+        raise FileInputError(label, "has no polygon to search (a search area must be a polygon or multipolygon)")
+    area = shapely.union_all(polys)
+    if area.is_empty or area.area == 0:
+        raise FileInputError(label, "the search area has no extent")
+    if crs.is_geographic:
+        minx, miny, maxx, maxy = area.bounds
+        if minx < -180 or maxx > 180 or miny < -90 or maxy > 90:
+            raise FileInputError(label, f"coordinates {area.bounds} are outside longitude/latitude ranges for {crs.name}")
+    return AreaInput(source=label, geometry=area, crs=crs)
+
+
+# --- vector charts --------------------------------------------------------
+
+
+def read_vector_chart(
+    path: str,
+    local_crs: CRS,
+    window: BBox,
+    layers: Sequence[str] = (),
+    point_radius_m: float = 10.0,
+) -> VectorChart:
+    """Read a land/coastline chart into the local CRS.
+
+    Polygons are land. Closed lines (rings) are coastlines of islands and
+    become land polygons; open lines are walls, with the water being what is
+    connected to the search area's sea. Points become disks of
+    ``point_radius_m`` (isolated rocks, for instance).
+
+    Parameters
+    ----------
+    path
+        The chart file.
+    local_crs
+        The planning CRS (metres).
+    window
+        The grid's bounds in the local CRS; only features meeting it are read.
+    layers
+        Layers to read; empty for every layer with geometry.
+    point_radius_m
+        Radius of point obstacles, metres.
+    """
+    available = list_vector_layers(path)
+    if layers:
+        names = [n for n, _ in available]
+        missing = [lay for lay in layers if lay not in names]
+        if missing:
+            raise FileInputError(path, f"has no layer {missing[0]!r} (layers: {', '.join(names)})")
+        chosen = list(layers)
+    else:
+        chosen = [n for n, t in available if t is not None]
+        if not chosen:
+            raise FileInputError(path, "has no layer with geometry")
+    obstacles: list[BaseGeometry] = []
+    walls: list[BaseGeometry] = []
+    extent_parts: list[BaseGeometry] = []
+    n_poly = n_ring = n_line = n_point = 0
+    clip = box(*window)
+    for name in chosen:
+        bounds = layer_bounds(path, name)
+        if bounds is None:
+            continue
+        info_crs = read_layer_crs(path, name)
+        if info_crs is None:
+            raise FileInputError(path, f"layer {name!r} has no CRS")
+        extent_parts.append(to_crs(box(*bounds), info_crs, local_crs))
+        lay = read_layer(path, path, layer=name, bbox=bbox_in(local_crs, info_crs, window))
+        for g in lay.geoms:
+            if g is None or g.is_empty:
+                continue
+            for part in shapely.get_parts(shapely.get_parts(g)):
+                kind = part.geom_type
+                if kind == "Polygon":
+                    n_poly += 1
+                    if not part.is_valid:
+                        part = make_polygonal_valid(part)
+                    obstacles.append(to_crs(part, info_crs, local_crs))
+                elif kind in ("LineString", "LinearRing"):
+                    coords = np.asarray(part.coords)
+                    if len(coords) >= 4 and np.allclose(coords[0], coords[-1]):
+                        n_ring += 1
+                        ring_poly = make_polygonal_valid(Polygon(coords))
+                        obstacles.append(to_crs(ring_poly, info_crs, local_crs))
+                    else:
+                        n_line += 1
+                        walls.append(to_crs(part, info_crs, local_crs))
+                elif kind == "Point":
+                    n_point += 1
+                    obstacles.append(to_crs(part, info_crs, local_crs).buffer(point_radius_m))
+    obstacles_geom = _clipped_collection(obstacles, clip)
+    walls_geom = _clipped_collection(walls, clip)
+    extent = shapely.union_all(extent_parts).bounds if extent_parts else None
+    desc = []
+    for count, what in ((n_poly, "polygon"), (n_ring, "closed coastline"), (n_line, "open coastline line"), (n_point, "point")):
+        if count:
+            desc.append(f"{count} {what}{'s' if count != 1 else ''}")
+    return VectorChart(
+        source=path,
+        obstacles=obstacles_geom,
+        walls=walls_geom,
+        coverage=None,
+        extent=None if extent is None else tuple(float(v) for v in extent),  # type: ignore[arg-type]
+        lines_enclose_land=n_line > 0,
+        description=", ".join(desc) if desc else "no features near the search area",
+    )
+
+
+def read_layer_crs(path: str, layer: str | int | None) -> CRS | None:
+    """The CRS of a layer, or ``None``."""
+    try:
+        info = pyogrio.read_info(path, layer=layer)
+    except (DataSourceError, DataLayerError) as exc:
+        raise FileInputError(path, _gdal_problem(exc)) from None
+    return CRS.from_user_input(info["crs"]) if info.get("crs") else None
+
+
+def _clipped_collection(geoms: list[BaseGeometry], clip: Polygon) -> BaseGeometry:
+    """Geometries clipped to a rectangle, as one collection (not unioned: union is slow)."""
+    if not geoms:
+        return GeometryCollection()
+    arr = np.asarray(geoms, dtype=object)
+    minx, miny, maxx, maxy = clip.bounds
+    clipped = shapely.clip_by_rect(arr, minx, miny, maxx, maxy)
+    keep = [g for g in clipped if g is not None and not g.is_empty]
+    return GeometryCollection(keep)
+
+
+def read_obstacle_polygons(path: Source, local_crs: CRS, window: BBox) -> BaseGeometry:
+    """Polygons of a vector file (e.g. ``--unknown`` obstacles), in the local CRS.
+
+    Lines and points are buffered by a metre so they still stop the vehicle.
+    """
+    p = check_readable(path)
+    chart = read_vector_chart(p, local_crs, window, point_radius_m=1.0)
+    parts = list(shapely.get_parts(chart.obstacles))
+    parts += [w.buffer(1.0) for w in shapely.get_parts(chart.walls)]
+    return GeometryCollection(parts)
