@@ -47,14 +47,19 @@ def open_raster(path: str) -> rasterio.DatasetReader:
 
 
 def _georeferencing(ds: rasterio.DatasetReader, path: str) -> tuple[CRS, Affine | None, tuple[object, ...] | None]:
-    """CRS and transform, or CRS and GCPs, of a dataset."""
+    """CRS and transform, or CRS and GCPs, of a dataset.
+
+    Ground control points win when a dataset has both: a BSB chart's GCPs
+    are its own georeferencing, and the geotransform GDAL may derive from
+    them is only their best affine fit.
+    """
     gcps, gcp_crs = ds.gcps
-    if ds.crs is not None and not ds.transform.is_identity:
-        return CRS.from_user_input(ds.crs.to_wkt()), ds.transform, None
     if gcps and gcp_crs is not None:
         if len(gcps) < 3:
             raise FileInputError(path, f"only {len(gcps)} ground control points; 3 or more are needed")
         return CRS.from_user_input(gcp_crs.to_wkt()), None, tuple(gcps)
+    if ds.crs is not None and not ds.transform.is_identity:
+        return CRS.from_user_input(ds.crs.to_wkt()), ds.transform, None
     raise FileInputError(path, "has no georeferencing (no CRS with a transform, and no ground control points)")
 
 
@@ -167,7 +172,7 @@ def _footprint(
     """The raster's extent as a polygon in the local CRS."""
     rows, cols = int(shape[0]), int(shape[1])
     t = transform if transform is not None else from_gcps(list(gcps or ()))
-    corners = [t * (0, 0), t * (cols, 0), t * (cols, rows), t * (0, rows)]
+    corners = [(t.c + t.a * x + t.b * y, t.f + t.d * x + t.e * y) for x, y in ((0, 0), (cols, 0), (cols, rows), (0, rows))]
     return to_crs(Polygon(corners), crs, local_crs)
 
 
@@ -213,7 +218,9 @@ def _classify(
             raise FileInputError(path, "no palette colour is near a land or water colour; give --land-color/--water-color")
         return out, desc
     if data.shape[0] >= 3:
-        out = binarize.classify_rgb(data[:3], valid, land, water, o.color_tolerance)
+        if data.dtype != np.uint8:
+            raise FileInputError(path, "colour classes need an 8-bit RGB chart; use --threshold, --otsu or --water-values")
+        out = binarize.classify_rgb(data[:3].astype(np.uint8), valid, land, water, o.color_tolerance)
         return out, "RGB colour classes"
     raise FileInputError(
         path,

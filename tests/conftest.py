@@ -1,0 +1,81 @@
+"""Shared fixtures: paths to the real sample data, and tiny synthetic worlds.
+
+Tiny worlds are built straight from :class:`~usvplan.chart.VectorChart`
+values in a metric CRS, so they exercise the grid world without any file.
+Coordinates are metres; the CRS (UTM 51N) only labels them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import pytest
+from pyproj import CRS
+from shapely.geometry import GeometryCollection, box
+from shapely.geometry.base import BaseGeometry
+
+from usvplan.chart import VectorChart
+from usvplan.params import GridParams
+from usvplan.world import GridWorld, build_world, grid_spec_for
+
+ROOT = Path(__file__).resolve().parent.parent
+SAMPLE = ROOT / "sample_data"
+DATA = Path(__file__).resolve().parent / "data"
+LOCAL_CRS = CRS.from_epsg(32651)
+
+
+@pytest.fixture(scope="session")
+def sample() -> Path:
+    """The shipped sample data folder."""
+    return SAMPLE
+
+
+@pytest.fixture(scope="session")
+def data() -> Path:
+    """The test data folder."""
+    return DATA
+
+
+def vector_chart(
+    obstacles: Sequence[BaseGeometry] = (),
+    walls: Sequence[BaseGeometry] = (),
+    coverage: BaseGeometry | None = None,
+    lines_enclose_land: bool = False,
+    source: str = "tiny",
+) -> VectorChart:
+    """A chart made of geometries in metres."""
+    parts = list(obstacles) + list(walls)
+    extent = GeometryCollection(parts).bounds if parts else (-1e9, -1e9, 1e9, 1e9)
+    return VectorChart(
+        source=source,
+        obstacles=GeometryCollection(list(obstacles)),
+        walls=GeometryCollection(list(walls)),
+        coverage=coverage,
+        extent=tuple(extent),  # type: ignore[arg-type]
+        lines_enclose_land=lines_enclose_land,
+    )
+
+
+WorldFactory = Callable[..., GridWorld]
+
+
+@pytest.fixture
+def tiny_world() -> WorldFactory:
+    """Build a grid world from geometries: ``tiny_world(area, obstacles=..., walls=...)``."""
+
+    def make(
+        area: BaseGeometry = box(0, 0, 100, 60),
+        obstacles: Sequence[BaseGeometry] = (),
+        walls: Sequence[BaseGeometry] = (),
+        coverage: BaseGeometry | None = None,
+        lines_enclose_land: bool = False,
+        resolution: float = 1.0,
+        margin: float = 10.0,
+        safety: float = 2.0,
+    ) -> GridWorld:
+        chart = vector_chart(obstacles, walls, coverage, lines_enclose_land)
+        spec = grid_spec_for(area, GridParams(resolution_m=resolution, margin_m=margin), LOCAL_CRS)
+        return build_world(area, [chart], spec, safety)
+
+    return make
