@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from functools import lru_cache
 
+import numpy as np
+import numpy.typing as npt
 import shapely
 from pyproj import CRS, Transformer
 from pyproj.exceptions import CRSError
@@ -100,6 +102,27 @@ def transformer(src: CRS, dst: CRS) -> Transformer:
     return _transformer(src.to_wkt(), dst.to_wkt())
 
 
+def to_crs_many(geoms: npt.ArrayLike, src: CRS, dst: CRS, *, densify: bool = True) -> npt.NDArray[np.object_]:
+    """Reproject an array of shapely geometries at once (``None`` stays ``None``).
+
+    One call into GEOS and one into PROJ for the whole array: a layer of a
+    thousand piers costs about as much as one.
+    """
+    arr = np.asarray(geoms, dtype=object)
+    if src == dst or arr.size == 0:
+        return arr
+    if densify:
+        step = _MAX_SEGMENT_DEG if src.is_geographic else _MAX_SEGMENT_M
+        arr = shapely.segmentize(arr, step)
+    t = transformer(src, dst)
+
+    def _apply(coords: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        x, y = t.transform(coords[:, 0], coords[:, 1])
+        return np.column_stack([x, y])
+
+    return np.asarray(shapely.transform(arr, _apply), dtype=object)
+
+
 def to_crs(geom: BaseGeometry, src: CRS, dst: CRS, *, densify: bool = True) -> BaseGeometry:
     """Reproject a shapely geometry, densifying long edges first.
 
@@ -115,16 +138,5 @@ def to_crs(geom: BaseGeometry, src: CRS, dst: CRS, *, densify: bool = True) -> B
     """
     if src == dst or geom.is_empty:
         return geom
-    if densify:
-        step = _MAX_SEGMENT_DEG if src.is_geographic else _MAX_SEGMENT_M
-        geom = shapely.segmentize(geom, step)
-    t = transformer(src, dst)
-
-    def _apply(coords):  # type: ignore[no-untyped-def]
-        x, y = t.transform(coords[:, 0], coords[:, 1])
-        coords = coords.copy()
-        coords[:, 0] = x
-        coords[:, 1] = y
-        return coords
-
-    return shapely.transform(geom, _apply)
+    out: BaseGeometry = to_crs_many([geom], src, dst, densify=densify)[0]
+    return out

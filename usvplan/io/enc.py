@@ -23,7 +23,7 @@ from shapely.geometry.base import BaseGeometry
 
 from usvplan.chart import VectorChart
 from usvplan.errors import FileInputError
-from usvplan.io.crs import to_crs
+from usvplan.io.crs import to_crs, to_crs_many
 from usvplan.io.vector import BBox, Layer, bbox_in, list_vector_layers, make_polygonal_valid, read_layer
 from usvplan.params import EncOptions
 
@@ -69,7 +69,8 @@ def read_enc(path: str, local_crs: CRS, window: BBox, options: EncOptions) -> Ve
         return lay
 
     def local(geoms: list[BaseGeometry]) -> list[BaseGeometry]:
-        return [to_crs(g, enc_crs, local_crs) for g in geoms if g is not None and not g.is_empty]
+        kept = [g for g in geoms if g is not None and not g.is_empty]
+        return list(to_crs_many(kept, enc_crs, local_crs))
 
     coverage_geom = _coverage(path, names, enc_crs, local_crs)
     if coverage_geom.is_empty:

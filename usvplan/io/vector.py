@@ -25,7 +25,7 @@ from shapely.geometry.base import BaseGeometry
 
 from usvplan.chart import VectorChart
 from usvplan.errors import FileInputError, UsvplanWarning
-from usvplan.io.crs import parse_crs, to_crs
+from usvplan.io.crs import parse_crs, to_crs, to_crs_many
 
 Source = str | os.PathLike[str]
 BBox = tuple[float, float, float, float]
@@ -296,28 +296,24 @@ def read_vector_chart(
             raise FileInputError(path, f"layer {name!r} has no CRS")
         extent_parts.append(to_crs(box(*bounds), info_crs, local_crs))
         lay = read_layer(path, path, layer=name, bbox=bbox_in(local_crs, info_crs, window))
-        for g in lay.geoms:
-            if g is None or g.is_empty:
-                continue
-            for part in shapely.get_parts(shapely.get_parts(g)):
-                kind = part.geom_type
-                if kind == "Polygon":
-                    n_poly += 1
-                    if not part.is_valid:
-                        part = make_polygonal_valid(part)
-                    obstacles.append(to_crs(part, info_crs, local_crs))
-                elif kind in ("LineString", "LinearRing"):
-                    coords = np.asarray(part.coords)
-                    if len(coords) >= 4 and np.allclose(coords[0], coords[-1]):
-                        n_ring += 1
-                        ring_poly = make_polygonal_valid(Polygon(coords))
-                        obstacles.append(to_crs(ring_poly, info_crs, local_crs))
-                    else:
-                        n_line += 1
-                        walls.append(to_crs(part, info_crs, local_crs))
-                elif kind == "Point":
-                    n_point += 1
-                    obstacles.append(to_crs(part, info_crs, local_crs).buffer(point_radius_m))
+        valid = [g if g.is_valid else make_polygonal_valid(g) if "Polygon" in g.geom_type else g
+                 for g in lay.geoms if g is not None and not g.is_empty]
+        for part in shapely.get_parts(shapely.get_parts(to_crs_many(valid, info_crs, local_crs))):
+            kind = part.geom_type
+            if kind == "Polygon":
+                n_poly += 1
+                obstacles.append(part)
+            elif kind in ("LineString", "LinearRing"):
+                coords = np.asarray(part.coords)
+                if len(coords) >= 4 and np.allclose(coords[0], coords[-1]):
+                    n_ring += 1
+                    obstacles.append(make_polygonal_valid(Polygon(coords)))
+                else:
+                    n_line += 1
+                    walls.append(part)
+            elif kind == "Point":
+                n_point += 1
+                obstacles.append(part.buffer(point_radius_m))
     obstacles_geom = _clipped_collection(obstacles, clip)
     walls_geom = _clipped_collection(walls, clip)
     extent = shapely.union_all(extent_parts).bounds if extent_parts else None
