@@ -54,7 +54,7 @@ def _root(
 
 
 def _register() -> None:
-    from usvplan.cli import chart  # noqa: F401  (registers the command)
+    from usvplan.cli import chart, plan  # noqa: F401  (registers the commands)
 
 
 def echo_err(message: str, stream: TextIO | None = None) -> None:

@@ -89,22 +89,7 @@ def chart_command(
     request = WorldRequest(
         area=area,
         charts=o.existing_files(charts),
-        chart_options=o.chart_options(
-            layer=layer,
-            band=band,
-            water_values=water_values,
-            land_values=land_values,
-            threshold=threshold,
-            otsu=otsu,
-            water_side=water_side,
-            land_color=land_color,
-            water_color=water_color,
-            color_tolerance=color_tolerance,
-            min_speck=min_speck,
-            min_depth=min_depth,
-            hazard_radius=hazard_radius,
-            no_structures=no_structures,
-        ),
+        chart_options=o.chart_options_from(locals()),
         grid=o.grid_params(
             resolution=resolution, sensor_range=sensor_range, safety=safety, margin=margin, max_cells=max_cells
         ),

@@ -269,6 +269,29 @@ def chart_options(
     return ChartOptions(layers=tuple(layer or ()), raster=raster, enc=enc)
 
 
+CHART_OPTION_NAMES = (
+    "layer",
+    "band",
+    "water_values",
+    "land_values",
+    "threshold",
+    "otsu",
+    "water_side",
+    "land_color",
+    "water_color",
+    "color_tolerance",
+    "min_speck",
+    "min_depth",
+    "hazard_radius",
+    "no_structures",
+)
+
+
+def chart_options_from(values: dict[str, object]) -> ChartOptions:
+    """:func:`chart_options` from a command's parameters (its ``locals()``)."""
+    return chart_options(**{k: values[k] for k in CHART_OPTION_NAMES})  # type: ignore[arg-type]
+
+
 def grid_params(*, resolution: float, sensor_range: float, safety: float, margin: float | None, max_cells: int) -> GridParams:
     """Grid parameters; the margin is at least sensor range + safety."""
     require_positive(resolution, "--resolution")

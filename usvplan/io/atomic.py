@@ -34,28 +34,41 @@ class OutputSet:
         error before anything is computed.
     """
 
-    def __init__(self, overwrite: bool = False) -> None:
+    def __init__(self, overwrite: bool = False, create_dirs: bool = False) -> None:
         self.overwrite = overwrite
+        self.create_dirs = create_dirs
         self._staged: list[tuple[Path, Path]] = []
+
+    def _existing_folder(self, path: Path) -> Path:
+        """The folder to stage in: the output's own, or (creating folders) its nearest existing ancestor."""
+        parent = path.parent if str(path.parent) else Path(".")
+        if parent.is_dir():
+            return parent
+        if not self.create_dirs:
+            raise OutputError(f"{path}: folder {parent} does not exist")
+        for up in parent.parents:
+            if up.exists():
+                if not up.is_dir():
+                    raise OutputError(f"{path}: {up} is not a folder")
+                return up
+        return Path(".")
 
     def check(self, final: str | os.PathLike[str]) -> Path:
         """Validate an output path now, before the work: its folder exists, it may be written."""
         path = Path(final)
-        parent = path.parent if str(path.parent) else Path(".")
-        if not parent.is_dir():
-            raise OutputError(f"{path}: folder {parent} does not exist")
+        folder = self._existing_folder(path)
         if path.is_dir():
             raise OutputError(f"{path}: is a directory")
         if path.exists() and not self.overwrite:
             raise OutputError(f"{path}: exists; use --overwrite to replace it")
-        if not os.access(parent, os.W_OK):
-            raise OutputError(f"{path}: folder {parent} is not writable")
+        if not os.access(folder, os.W_OK):
+            raise OutputError(f"{path}: folder {folder} is not writable")
         return path
 
     def stage(self, final: str | os.PathLike[str]) -> Path:
-        """A temporary path, beside ``final``, to write the output to."""
+        """A temporary path, beside ``final`` (or in its nearest existing folder), to write to."""
         path = self.check(final)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=self._existing_folder(path))
         os.close(fd)
         self._staged.append((Path(tmp), path))
         return Path(tmp)
@@ -66,6 +79,7 @@ class OutputSet:
         mode = _default_mode()
         for tmp, final in self._staged:
             os.chmod(tmp, mode)
+            final.parent.mkdir(parents=True, exist_ok=True)
             os.replace(tmp, final)
             done.append(final)
         self._staged.clear()

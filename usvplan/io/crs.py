@@ -140,3 +140,15 @@ def to_crs(geom: BaseGeometry, src: CRS, dst: CRS, *, densify: bool = True) -> B
         return geom
     out: BaseGeometry = to_crs_many([geom], src, dst, densify=densify)[0]
     return out
+
+
+def grid_bearing_of_true_north(crs: CRS, lon: float, lat: float) -> float:
+    """Bearing of true north on the grid of ``crs`` at a point, degrees (the meridian convergence).
+
+    A course C degrees true is the grid bearing C plus this. Measured by
+    projecting a short step north along the meridian.
+    """
+    t = transformer(WGS84, crs)
+    x0, y0 = t.transform(lon, lat)
+    x1, y1 = t.transform(lon, min(lat + 1e-3, 89.999))
+    return math.degrees(math.atan2(x1 - x0, y1 - y0))

@@ -1,0 +1,370 @@
+"""What every avoider shares: the follow grid, the hit, the wall follower, the result.
+
+An avoider is called by the simulation (:mod:`usvplan.sim`) when the vehicle,
+sailing an M-line, meets an obstacle: the :class:`Hit`. It returns a
+:class:`Bypass`, the path round the obstacle to the point where the vehicle
+rejoins the M-line (the leave point), or the reason it could not.
+
+Wall following is *crack following* on a grid of free cells: the vehicle
+moves between 4-neighbouring free cells keeping an obstacle cell always on
+the same side (its right hand or its left hand on the wall). Each iteration
+either moves one cell or turns on the spot, so the path is the exact border
+of the free region, stair steps and dead ends included: the behaviour of the
+traditional Bug on a grid (the paper's figure 8a). Moves between
+4-neighbours never cut a corner, and a wall of obstacle cells touching only
+at their corners still stops the vehicle, as it stops the water
+(4-connected, :mod:`usvplan.world`).
+
+The follow grid is a ``bytearray`` with a frame of blocked cells, read by
+flat index: the follower is a tight Python loop, and a byte lookup is the
+cheapest one Python has.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal, Protocol
+
+import numpy as np
+import numpy.typing as npt
+
+from usvplan.world import GridSpec
+
+XY = tuple[float, float]
+Mask = npt.NDArray[np.bool_]
+
+#: Directions: 0 east, 1 north, 2 west, 3 south (row 0 is the north edge).
+EAST, NORTH, WEST, SOUTH = 0, 1, 2, 3
+
+Hand = Literal["right", "left"]
+
+
+class FollowGrid:
+    """Free cells for one planner's vehicle, with the grid's frame blocked.
+
+    Parameters
+    ----------
+    spec
+        The grid.
+    free
+        Cells the vehicle's centre may occupy: true free water for a point
+        vehicle, the true safe water for one keeping a safety distance.
+    """
+
+    def __init__(self, spec: GridSpec, free: Mask) -> None:
+        self.spec = spec
+        f = free.copy()
+        f[0, :] = f[-1, :] = False
+        f[:, 0] = f[:, -1] = False
+        self.mask = f
+        self.cells = bytearray(f.astype(np.uint8).ravel().tobytes())
+        self.cols = spec.cols
+        self.offsets = (1, -spec.cols, -1, spec.cols)
+
+    def index(self, row: int, col: int) -> int:
+        """Flat index of a cell."""
+        return row * self.cols + col
+
+    def rc(self, i: int) -> tuple[int, int]:
+        """Row and column of a flat index."""
+        return divmod(i, self.cols)
+
+    def centre(self, i: int) -> XY:
+        """Centre of a cell, metres."""
+        r, c = divmod(i, self.cols)
+        s = self.spec
+        return (s.west + (c + 0.5) * s.resolution, s.north - (r + 0.5) * s.resolution)
+
+    def free_at(self, x: float, y: float) -> bool:
+        """Whether the cell containing a point is free (off the grid is not)."""
+        s = self.spec
+        c = math.floor((x - s.west) / s.resolution)
+        r = math.floor((s.north - y) / s.resolution)
+        if not (0 <= r < s.rows and 0 <= c < s.cols):
+            return False
+        return bool(self.cells[r * self.cols + c])
+
+    def cell_of(self, x: float, y: float) -> int:
+        """Flat index of the cell containing a point (which must be on the grid)."""
+        s = self.spec
+        c = math.floor((x - s.west) / s.resolution)
+        r = math.floor((s.north - y) / s.resolution)
+        return r * self.cols + c
+
+
+@dataclass(frozen=True)
+class MLine:
+    """The line the vehicle is sailing: from ``a`` to the goal ``b``, metres."""
+
+    a: XY
+    b: XY
+
+    @property
+    def length(self) -> float:
+        """Length, metres."""
+        return math.dist(self.a, self.b)
+
+    def t(self, p: XY) -> float:
+        """Parameter of the projection of ``p``: 0 at ``a``, 1 at ``b``."""
+        ax, ay = self.a
+        dx, dy = self.b[0] - ax, self.b[1] - ay
+        den = dx * dx + dy * dy
+        return ((p[0] - ax) * dx + (p[1] - ay) * dy) / den if den > 0 else 1.0
+
+    def side(self, p: XY) -> float:
+        """Signed distance of ``p`` from the line, metres (positive to the left)."""
+        ax, ay = self.a
+        dx, dy = self.b[0] - ax, self.b[1] - ay
+        n = math.hypot(dx, dy)
+        return ((p[1] - ay) * dx - (p[0] - ax) * dy) / n if n > 0 else 0.0
+
+    def point(self, t: float) -> XY:
+        """The point at parameter ``t``."""
+        return (self.a[0] + t * (self.b[0] - self.a[0]), self.a[1] + t * (self.b[1] - self.a[1]))
+
+    @property
+    def bearing_deg(self) -> float:
+        """Grid bearing from ``a`` to ``b``, degrees."""
+        return math.degrees(math.atan2(self.b[0] - self.a[0], self.b[1] - self.a[1])) % 360.0
+
+
+@dataclass(frozen=True)
+class Hit:
+    """The vehicle meets an obstacle on its M-line.
+
+    Attributes
+    ----------
+    mline
+        The line being sailed.
+    point
+        Hit point on the M-line (inside the last free cell), metres.
+    t
+        Its parameter on the M-line.
+    cell
+        Flat index of the last free cell on the M-line.
+    blocked
+        Flat index of the first blocked cell, a 4-neighbour of ``cell``.
+    direction
+        Direction (0 E, 1 N, 2 W, 3 S) from ``cell`` to ``blocked``.
+    leg
+        Index of the leg being sailed.
+    """
+
+    mline: MLine
+    point: XY
+    t: float
+    cell: int
+    blocked: int
+    direction: int
+    leg: int
+
+
+Outcome = Literal["left", "unreachable", "budget", "trapped"]
+
+
+@dataclass(frozen=True)
+class Bypass:
+    """The way round an obstacle.
+
+    Attributes
+    ----------
+    path
+        Points from the hit point to the leave point (both included), metres.
+    leave
+        Where the vehicle rejoins the M-line, or ``None`` when it did not.
+    outcome
+        ``"left"`` (rejoined), ``"unreachable"`` (went right round without
+        a way on: the goal is cut off), ``"budget"`` (stopped by the step
+        budget), ``"trapped"`` (no free neighbour at all).
+    mode
+        How the bypass was decided: ``"bug2"`` or the paper's mode ``"1"``,
+        ``"2"``, ``"3"``.
+    side
+        ``"port"`` (obstacle to starboard, the vehicle turns left) or
+        ``"starboard"``.
+    l_r_m, l_l_m
+        Border lengths the sensor measured to starboard and to port at the
+        hit point, metres (``inf``: the border runs out of range), or
+        ``None`` where the avoider does not measure them.
+    steps
+        Follower iterations used.
+    """
+
+    path: list[XY]
+    leave: XY | None
+    outcome: Outcome
+    mode: str
+    side: Literal["port", "starboard"]
+    l_r_m: float | None = None
+    l_l_m: float | None = None
+    steps: int = 0
+    notes: tuple[str, ...] = field(default=())
+
+    @property
+    def length_m(self) -> float:
+        """Length of the bypass path, metres."""
+        return path_length(self.path)
+
+
+def path_length(path: list[XY]) -> float:
+    """Length of a polyline, metres."""
+    return float(sum(math.dist(path[i], path[i + 1]) for i in range(len(path) - 1)))
+
+
+class Avoider(Protocol):
+    """A way of going round obstacles: one module per avoider in :mod:`usvplan.avoid`."""
+
+    #: The planner's name (``--planner``).
+    name: str
+    #: Which free mask the vehicle follows: ``"contact"`` (a point vehicle on
+    #: the true free water) or ``"safe"`` (keeping the safety distance).
+    clearance: Literal["contact", "safe"]
+
+    def bypass(self, hit: Hit, grid: FollowGrid, budget: int) -> Bypass:
+        """Go round the obstacle met at ``hit`` within ``budget`` follower steps."""
+        ...
+
+
+@dataclass(frozen=True)
+class Trace:
+    """A wall-following run.
+
+    Attributes
+    ----------
+    cells
+        Flat indices visited, the start cell first (consecutive ones are
+        4-neighbours).
+    leave_at
+        Index in ``cells`` after whose arrival the vehicle could leave, or
+        ``None``.
+    leave_point
+        The leave point on the M-line.
+    closed
+        The follower came back to its starting state: a full loop.
+    crossings
+        ``(index, t, point)`` of every M-line crossing beyond the hit where
+        the way to the goal was open (mode 3 picks among them).
+    outcome
+        As :attr:`Bypass.outcome`.
+    steps
+        Iterations used.
+    """
+
+    cells: list[int]
+    leave_at: int | None
+    leave_point: XY | None
+    closed: bool
+    crossings: list[tuple[int, float, XY]]
+    outcome: Outcome
+    steps: int
+
+
+def start_direction(hit_direction: int, hand: Hand) -> int:
+    """The heading that puts the blocked cell on the given hand."""
+    return (hit_direction + 1) % 4 if hand == "right" else (hit_direction - 1) % 4
+
+
+def follow(
+    grid: FollowGrid,
+    hit: Hit,
+    hand: Hand,
+    budget: int,
+    stop_at_leave: bool = True,
+) -> Trace:
+    """Follow the obstacle's border from the hit with one hand on the wall.
+
+    Parameters
+    ----------
+    grid
+        Free cells of the vehicle.
+    hit
+        Where the obstacle was met.
+    hand
+        ``"right"``: the obstacle stays on the vehicle's right (it turned
+        left, bypassing to port); ``"left"``: the opposite.
+    budget
+        Most iterations (moves and turns) allowed.
+    stop_at_leave
+        Stop at the first point where the Bug2 leave rule holds: the
+        follower crosses the M-line closer to the goal than the hit point
+        and the way along the M-line towards the goal is open. Otherwise
+        follow until the loop closes, recording every such crossing.
+    """
+    cells = grid.cells
+    off = grid.offsets
+    s = grid.spec
+    res = s.resolution
+    west, north, cols = s.west, s.north, grid.cols
+    ml = hit.mline
+    ax, ay = ml.a
+    dx, dy = ml.b[0] - ax, ml.b[1] - ay
+    length = math.hypot(dx, dy)
+    ux, uy = (dx / length, dy / length) if length > 0 else (0.0, 0.0)
+    den = length * length if length > 0 else 1.0
+    t_min = hit.t + 0.5 * res / max(length, res)
+    turn_wall = -1 if hand == "right" else 1  # towards the wall
+    turn_away = -turn_wall
+
+    def centre(i: int) -> tuple[float, float]:
+        r, c = divmod(i, cols)
+        return west + (c + 0.5) * res, north - (r + 0.5) * res
+
+    def side(x: float, y: float) -> float:
+        return (y - ay) * ux - (x - ax) * uy
+
+    c0 = hit.cell
+    d0 = start_direction(hit.direction, hand)
+    c, d = c0, d0
+    path = [c0]
+    seen = {c0 * 4 + d0: 0}
+    crossings: list[tuple[int, float, XY]] = []
+    px, py = centre(c0)
+    sp = side(px, py)
+    spins = 0
+    steps = 0
+    while steps < budget:
+        steps += 1
+        wall_dir = (d + turn_wall) % 4
+        nxt = c + off[wall_dir]
+        if cells[nxt]:
+            d = wall_dir
+        else:
+            nxt = c + off[d]
+            if not cells[nxt]:
+                d = (d + turn_away) % 4
+                spins += 1
+                if spins >= 4:
+                    return Trace(path, None, None, False, crossings, "trapped", steps)
+                key = c * 4 + d
+                if key in seen:
+                    return Trace(path, None, None, True, crossings, "unreachable", steps)
+                seen[key] = len(path) - 1
+                continue
+        spins = 0
+        c = nxt
+        path.append(c)
+        qx, qy = centre(c)
+        sq = side(qx, qy)
+        if (sp > 0.0 >= sq) or (sp < 0.0 <= sq) or (sq == 0.0 and sp != 0.0):
+            lam = sp / (sp - sq) if sp != sq else 1.0
+            xx, xy_ = px + lam * (qx - px), py + lam * (qy - py)
+            t = ((xx - ax) * dx + (xy_ - ay) * dy) / den
+            if t > t_min and _open_towards_goal(grid, xx, xy_, ux, uy, res, t, length):
+                crossings.append((len(path) - 1, t, (xx, xy_)))
+                if stop_at_leave:
+                    return Trace(path, len(path) - 1, (xx, xy_), False, crossings, "left", steps)
+        px, py, sp = qx, qy, sq
+        key = c * 4 + d
+        if key in seen:
+            return Trace(path, None, None, True, crossings, "unreachable", steps)
+        seen[key] = len(path) - 1
+    return Trace(path, None, None, False, crossings, "budget", steps)
+
+
+def _open_towards_goal(grid: FollowGrid, x: float, y: float, ux: float, uy: float, res: float, t: float, length: float) -> bool:
+    """Whether the vehicle at ``(x, y)`` on the M-line can sail on towards the goal."""
+    if t >= 1.0 - 1e-9 or length * (1.0 - t) < res:
+        return True
+    step = min(res, length * (1.0 - t))
+    return grid.free_at(x, y) and grid.free_at(x + ux * step, y + uy * step)

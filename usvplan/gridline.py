@@ -1,0 +1,107 @@
+"""Cells a straight segment passes through (the supercover), vectorised.
+
+A vehicle sailing straight from ``p`` to ``q`` is in every cell the segment
+touches. The cells are found from the parameters ``t`` at which the segment
+crosses the grid's vertical and horizontal lines: between two consecutive
+crossings it is inside one cell. Where it crosses a vertical and a
+horizontal line at once it passes exactly through a cell corner; the two
+cells that only touch that corner are returned as *side cells* of that step,
+so a caller can refuse a passage between two diagonal obstacles.
+
+Consecutive main cells are 4-neighbours except at corner steps, where they
+are diagonal neighbours and the two side cells are 4-neighbours of both.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from usvplan.world import GridSpec
+
+_EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class SegmentCells:
+    """Cells of a segment, in order from ``p`` to ``q``.
+
+    Attributes
+    ----------
+    rows, cols
+        Main cells, ``(n,)`` each.
+    t0, t1
+        Segment parameters (0 at ``p``, 1 at ``q``) where it enters and
+        leaves each main cell.
+    corner
+        ``(n,)`` bool: the step from main cell ``i - 1`` to ``i`` passes
+        through a corner (diagonal step); ``corner[0]`` is False.
+    """
+
+    rows: npt.NDArray[np.int64]
+    cols: npt.NDArray[np.int64]
+    t0: npt.NDArray[np.float64]
+    t1: npt.NDArray[np.float64]
+    corner: npt.NDArray[np.bool_]
+
+    def __len__(self) -> int:
+        return int(self.rows.size)
+
+    def side_cells(self, i: int) -> tuple[tuple[int, int], tuple[int, int]]:
+        """The two cells touching the corner between main cells ``i - 1`` and ``i``."""
+        r0, c0 = int(self.rows[i - 1]), int(self.cols[i - 1])
+        r1, c1 = int(self.rows[i]), int(self.cols[i])
+        return (r0, c1), (r1, c0)
+
+
+def segment_cells(spec: GridSpec, p: tuple[float, float], q: tuple[float, float]) -> SegmentCells:
+    """The supercover of the segment ``p -> q`` (metres, local CRS) on the grid.
+
+    Cells may lie off the grid (negative or too large indices); callers
+    check with :meth:`GridSpec.contains_rc`.
+    """
+    res = spec.resolution
+    # Work in cell units with the origin at the grid's north-west corner:
+    # u grows east (columns), v grows south (rows).
+    u0 = (p[0] - spec.west) / res
+    v0 = (spec.north - p[1]) / res
+    u1 = (q[0] - spec.west) / res
+    v1 = (spec.north - q[1]) / res
+    du, dv = u1 - u0, v1 - v0
+    ts = [np.array([0.0, 1.0])]
+    if abs(du) > _EPS:
+        lo, hi = sorted((u0, u1))
+        xs = np.arange(np.floor(lo) + 1.0, np.ceil(hi))
+        ts.append((xs - u0) / du)
+    if abs(dv) > _EPS:
+        lo, hi = sorted((v0, v1))
+        ys = np.arange(np.floor(lo) + 1.0, np.ceil(hi))
+        ts.append((ys - v0) / dv)
+    t = np.unique(np.concatenate(ts))
+    # Merge crossings closer than rounding: that is a corner.
+    keep = np.concatenate([[True], np.diff(t) > _EPS])
+    t = t[keep]
+    if t.size < 2:
+        t = np.array([0.0, 1.0])
+    mid = (t[:-1] + t[1:]) / 2.0
+    cols = np.floor(u0 + mid * du).astype(np.int64)
+    rows = np.floor(v0 + mid * dv).astype(np.int64)
+    step_r = np.abs(np.diff(rows))
+    step_c = np.abs(np.diff(cols))
+    corner = np.concatenate([[False], (step_r + step_c) == 2])
+    return SegmentCells(rows=rows, cols=cols, t0=t[:-1], t1=t[1:], corner=corner)
+
+
+def segment_clear(spec: GridSpec, free: npt.NDArray[np.bool_], p: tuple[float, float], q: tuple[float, float]) -> bool:
+    """Whether every cell the segment touches (corner cells included) is free."""
+    sc = segment_cells(spec, p, q)
+    inside = spec.contains_rc(sc.rows, sc.cols)
+    if not inside.all() or not free[sc.rows, sc.cols].all():
+        return False
+    for i in np.flatnonzero(sc.corner):
+        for r, c in sc.side_cells(int(i)):
+            if not (0 <= r < spec.rows and 0 <= c < spec.cols) or not free[r, c]:
+                return False
+    return True

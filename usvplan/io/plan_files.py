@@ -1,0 +1,297 @@
+"""A mission's files: ``route.geojson``, ``route.gpx`` and ``report.json``.
+
+Everything arrives in the local metric CRS and is converted to WGS 84 here,
+once. Outputs are deterministic for the same inputs (no wall-clock time in
+GeoJSON or GPX unless asked for; the report's ``runtime_s`` is the one
+figure that varies from run to run).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import json
+import math
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, TextIO
+
+import numpy as np
+import numpy.typing as npt
+from pyproj import CRS
+from shapely.geometry import LineString, Point
+from shapely.geometry.base import BaseGeometry
+
+from usvplan import __version__
+from usvplan.io.crs import WGS84, crs_label, to_crs, transformer
+from usvplan.io.geojson import STYLE, dumps, feature_collection
+from usvplan.io.gpx import GpxWaypoint, write_gpx
+from usvplan.pipeline import Mission
+from usvplan.sim import KNOT_M_S
+
+XY = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class RunInfo:
+    """What the report says about how the mission was asked for.
+
+    Attributes
+    ----------
+    area
+        The area file as given.
+    charts
+        The chart files as given.
+    unknown
+        The unknown-obstacle file, if any.
+    crs
+        The planning CRS.
+    chart_descriptions
+        One line per chart on what was read.
+    warnings
+        Warnings raised while planning.
+    """
+
+    area: str
+    charts: tuple[str, ...]
+    unknown: str | None
+    crs: CRS
+    chart_descriptions: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
+
+
+def _lonlat(points: npt.ArrayLike, crs: CRS) -> npt.NDArray[np.float64]:
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if not len(p):
+        return p
+    lon, lat = transformer(crs, WGS84).transform(p[:, 0], p[:, 1])
+    return np.column_stack([lon, lat])
+
+
+def _pt(p: XY | None, crs: CRS) -> list[float] | None:
+    if p is None:
+        return None
+    lon, lat = _lonlat([p], crs)[0]
+    return [round(float(lon), 7), round(float(lat), 7)]
+
+
+def _r(v: float, nd: int = 1) -> float | None:
+    return None if v is None or not math.isfinite(v) else round(float(v), nd)
+
+
+def guid_seed(mission: Mission, info: RunInfo) -> str:
+    """A seed for the GPX GUIDs derived from the inputs: the same plan, the same GUIDs."""
+    m = mission
+    key = {
+        "area": m.world.area.wkt,
+        "charts": [os.path.basename(c) for c in info.charts],
+        "unknown": None if info.unknown is None else os.path.basename(info.unknown),
+        "crs": crs_label(info.crs),
+        "sweep": [m.params.sweep.spacing_m, m.params.sweep.angle_deg, m.params.sweep.start],
+        "planner": m.params.planner,
+        "resolution": m.world.spec.resolution,
+        "safety": m.world.safety_m,
+    }
+    return hashlib.sha256(json.dumps(key, sort_keys=True, default=str).encode()).hexdigest()[:32]
+
+
+def mission_features(mission: Mission, crs: CRS) -> dict[str, Any]:
+    """The GeoJSON FeatureCollection of a mission (RFC 7946, WGS 84).
+
+    Features, each with a ``kind``: ``area``, ``lane`` (one per lane, skipped
+    ones with their reason), ``track`` (the simulated positions), ``route``
+    (the path to sail), ``csp``, ``end``, ``hit_point`` and ``leave_point``
+    (one per bypass).
+    """
+    m = mission
+    feats: list[tuple[BaseGeometry, Mapping[str, Any]]] = []
+    feats.append((to_crs(m.world.area, crs, WGS84), {"kind": "area", "name": "search area", **STYLE["area"]}))
+    for lane in m.plan.lanes:
+        a = lane.start if lane.skipped is None else lane.clipped_start
+        b = lane.end if lane.skipped is None else lane.clipped_end
+        assert a is not None and b is not None
+        props: dict[str, Any] = {
+            "kind": "lane",
+            "number": lane.number,
+            "offset_m": _r(lane.offset_m),
+            "length_m": _r(lane.length_m),
+            "status": "planned" if lane.skipped is None else "skipped",
+        }
+        if lane.skipped is not None:
+            props["reason"] = lane.skipped
+        feats.append((LineString(_lonlat([a, b], crs)), {**props, **STYLE["lane"]}))
+    if len(m.track) >= 2:
+        feats.append((LineString(_lonlat(m.track, crs)), {"kind": "track", "name": "simulated track", **STYLE["track"]}))
+    if len(m.route) >= 2:
+        feats.append(
+            (
+                LineString(_lonlat(m.route, crs)),
+                {
+                    "kind": "route",
+                    "name": "search route",
+                    "planner": m.params.planner,
+                    "length_m": _r(m.metrics.length_m),
+                    "duration_s": _r(m.metrics.duration_s),
+                    **STYLE["route"],
+                },
+            )
+        )
+    if m.plan.csp is not None:
+        feats.append((Point(_lonlat([m.route[0]], crs)[0]), {"kind": "csp", "name": "CSP", **STYLE["csp"]}))
+    if len(m.route):
+        feats.append((Point(_lonlat([m.route[-1]], crs)[0]), {"kind": "end", "name": "END", **STYLE["end"]}))
+    for k, ev in enumerate(m.sim.bypasses, start=1):
+        bp = ev.bypass
+        common = {
+            "bypass": k,
+            "lane": ev.lane,
+            "mode": bp.mode,
+            "side": bp.side,
+            "outcome": bp.outcome,
+            "length_m": _r(bp.length_m),
+        }
+        feats.append((Point(_lonlat([ev.hit], crs)[0]), {"kind": "hit_point", **common, **STYLE["hit_point"]}))
+        if bp.leave is not None:
+            feats.append((Point(_lonlat([bp.leave], crs)[0]), {"kind": "leave_point", **common, **STYLE["leave_point"]}))
+    return feature_collection(feats)
+
+
+def write_mission_geojson(target: str | os.PathLike[str] | TextIO, mission: Mission, crs: CRS) -> None:
+    """Write the mission's FeatureCollection to a path or a text stream."""
+    text = dumps(mission_features(mission, crs))
+    if isinstance(target, (str, os.PathLike)):
+        with open(target, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(text)
+    else:
+        target.write(text)
+
+
+def write_mission_gpx(
+    path: str | os.PathLike[str],
+    mission: Mission,
+    info: RunInfo,
+    *,
+    max_route_points: int = 250,
+    time: _dt.datetime | None = None,
+) -> list[str]:
+    """Write the route (split for chartplotters), the CSP and end marks and the track as GPX 1.1."""
+    m = mission
+    crs = info.crs
+    route = [tuple(p) for p in _lonlat(m.route, crs).tolist()]
+    track = [tuple(p) for p in _lonlat(m.track, crs).tolist()]
+    wpts = []
+    if len(route):
+        wpts.append(GpxWaypoint("CSP", route[0][0], route[0][1], sym="Flag, Green", desc="commence search point"))
+        wpts.append(GpxWaypoint("END", route[-1][0], route[-1][1], sym="Flag, Red", desc="end of search"))
+    return write_gpx(
+        path,
+        waypoints=wpts,
+        route=route,  # type: ignore[arg-type]
+        route_name="USV SRCH",
+        track=track,  # type: ignore[arg-type]
+        track_name="USV SIM TRACK",
+        planned_speed_kn=m.params.vehicle.speed_kn,
+        guid_seed=guid_seed(m, info),
+        max_route_points=max_route_points,
+        time=time,
+        creator=f"usvplan {__version__}",
+    )
+
+
+def report(mission: Mission, info: RunInfo, runtime_s: float, route_names: Sequence[str] = ()) -> dict[str, Any]:
+    """The mission report as plain data (``report.json``).
+
+    Lengths in metres, times in seconds, areas in square metres, angles in
+    degrees, positions ``[lon, lat]`` WGS 84.
+    """
+    m = mission
+    crs = info.crs
+    w = m.world
+    stats = w.stats()
+    plan = m.plan
+    skipped = [{"lane": lane.number, "reason": lane.skipped} for lane in plan.lanes if lane.skipped is not None]
+    legs = [
+        {"leg": r.index, "kind": r.kind, "lane": r.lane, "status": r.status, "reason": r.reason}
+        for r in m.sim.legs
+        if r.status != "sailed"
+    ]
+    bypasses = []
+    for k, ev in enumerate(m.sim.bypasses, start=1):
+        bp = ev.bypass
+        bypasses.append(
+            {
+                "bypass": k,
+                "leg": ev.leg,
+                "lane": ev.lane,
+                "hit_point": _pt(ev.hit, crs),
+                "leave_point": _pt(bp.leave, crs),
+                "mode": bp.mode,
+                "side": bp.side,
+                "l_r_m": _r(bp.l_r_m) if bp.l_r_m is not None else None,
+                "l_l_m": _r(bp.l_l_m) if bp.l_l_m is not None else None,
+                "length_m": _r(bp.length_m),
+                "outcome": bp.outcome,
+                "steps": bp.steps,
+            }
+        )
+    mt = m.metrics
+    sweep = m.params.sweep
+    return {
+        "usvplan": __version__,
+        "inputs": {
+            "area": info.area,
+            "charts": list(info.charts),
+            "unknown": info.unknown,
+            "chart_notes": list(info.chart_descriptions),
+        },
+        "parameters": {
+            "spacing_m": _r(sweep.spacing_m, 3),
+            "sensor_range_m": _r(m.params.sensor.range_m, 3),
+            "safety_m": _r(w.safety_m, 3),
+            "resolution_m": _r(w.spec.resolution, 3),
+            "crs": crs_label(crs),
+            "planner": m.params.planner,
+            "angle_deg": _r(plan.bearing_deg, 3),
+            "angle_given": sweep.angle_deg is not None,
+            "speed_kn": _r(m.params.vehicle.speed_kn, 3),
+            "turn_rate_deg_s": _r(m.params.vehicle.turn_rate_deg_s, 3),
+            "start": _pt(sweep.start, crs),
+            "seed": m.params.seed,
+        },
+        "grid": {k: v for k, v in stats.as_dict().items() if k not in ("crs", "safety_m", "resolution_m")},
+        "path": {
+            "length_m": _r(mt.length_m),
+            "bypass_length_m": _r(mt.bypass_length_m),
+            "hit_points": mt.hit_points,
+            "turns": mt.turns,
+            "duration_s": _r(mt.duration_s),
+            "speed_m_s": _r(m.params.vehicle.speed_kn * KNOT_M_S, 4),
+            "route_points": int(len(m.route)),
+            "route_names": list(route_names),
+            "outside_area_length_m": _r(mt.outside.length_m),
+            "outside_area_max_m": _r(mt.outside.max_distance_m),
+        },
+        "safety": {
+            "min_clearance_m": _r(mt.clearance.min_m, 2),
+            "min_clearance_at": _pt(mt.clearance.at, crs),
+            "safety_m": _r(w.safety_m, 3),
+        },
+        "lanes": {
+            "count": len(plan.lanes),
+            "sailed": len(plan.sailed_lanes),
+            "skipped": skipped,
+            "legs_not_fully_sailed": legs,
+            "planned_length_m": _r(sum(lane.length_m for lane in plan.lanes)),
+        },
+        "bypasses": bypasses,
+        "warnings": list(info.warnings),
+        "runtime_s": {k: round(v, 3) for k, v in {"total": runtime_s, **m.timings_s}.items()},
+    }
+
+
+def write_report(path: str | os.PathLike[str], data: Mapping[str, Any]) -> None:
+    """Write the report as indented JSON with a trailing newline."""
+    with open(path, "w", encoding="utf-8", newline="\n") as fh:
+        json.dump(data, fh, indent=2, ensure_ascii=False, allow_nan=False)
+        fh.write("\n")

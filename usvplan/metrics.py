@@ -1,0 +1,199 @@
+"""Figures of a path: length, turns, duration, clearance, excursions outside the area.
+
+Also the route simplification: the simulated path, made of cell steps
+round obstacles, reduced to the turn points a chartplotter needs without
+ever letting a straight stretch cross a cell the vehicle may not enter.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+import shapely
+from scipy import ndimage
+from shapely.geometry import LineString
+from shapely.geometry.base import BaseGeometry
+
+from usvplan.gridline import segment_clear
+from usvplan.world import GridSpec, ObstacleSet
+
+Mask = npt.NDArray[np.bool_]
+Points = npt.NDArray[np.float64]
+
+#: A course change larger than this at a route point counts as a turn.
+TURN_THRESHOLD_DEG = 30.0
+
+
+def as_points(path: list[tuple[float, float]] | Points) -> Points:
+    """A path as an ``(n, 2)`` float array with repeated points removed."""
+    p = np.asarray(path, dtype=np.float64).reshape(-1, 2)
+    if len(p) < 2:
+        return p
+    keep = np.concatenate([[True], np.any(np.abs(np.diff(p, axis=0)) > 1e-9, axis=1)])
+    return p[keep]
+
+
+def length(points: Points) -> float:
+    """Polyline length, metres."""
+    if len(points) < 2:
+        return 0.0
+    return float(np.hypot(*np.diff(points, axis=0).T).sum())
+
+
+def courses_deg(points: Points) -> npt.NDArray[np.float64]:
+    """Grid bearing of every segment, degrees in [0, 360)."""
+    d = np.diff(points, axis=0)
+    return np.degrees(np.arctan2(d[:, 0], d[:, 1])) % 360.0
+
+
+def course_changes_deg(points: Points) -> npt.NDArray[np.float64]:
+    """Absolute course change at every interior point, degrees in [0, 180]."""
+    c = courses_deg(points)
+    if len(c) < 2:
+        return np.empty(0)
+    dc = np.abs((np.diff(c) + 180.0) % 360.0 - 180.0)
+    return dc
+
+
+def turns(points: Points, threshold_deg: float = TURN_THRESHOLD_DEG) -> int:
+    """Route points where the course changes by more than ``threshold_deg``."""
+    return int(np.count_nonzero(course_changes_deg(points) > threshold_deg))
+
+
+def simplify_clear(points: Points, tolerance: float, spec: GridSpec, free: Mask) -> Points:
+    """Ramer-Douglas-Peucker that keeps every straight stretch on free cells.
+
+    A span is replaced by its chord only when no point strays more than
+    ``tolerance`` metres from it *and* every cell the chord touches is free.
+    """
+    n = len(points)
+    if n <= 2:
+        return points
+    keep = np.zeros(n, dtype=bool)
+    keep[0] = keep[-1] = True
+    stack = [(0, n - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j <= i + 1:
+            continue
+        a, b = points[i], points[j]
+        seg = b - a
+        L = math.hypot(seg[0], seg[1])
+        mid = points[i + 1 : j]
+        if L < 1e-12:
+            d = np.hypot(mid[:, 0] - a[0], mid[:, 1] - a[1])
+        else:
+            d = np.abs((mid[:, 0] - a[0]) * seg[1] - (mid[:, 1] - a[1]) * seg[0]) / L
+        k = int(np.argmax(d))
+        if d[k] <= tolerance and segment_clear(spec, free, (float(a[0]), float(a[1])), (float(b[0]), float(b[1]))):
+            continue
+        split = i + 1 + k
+        keep[split] = True
+        stack.append((i, split))
+        stack.append((split, j))
+    return points[keep]
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """The route's closest approach to a true obstacle.
+
+    Attributes
+    ----------
+    min_m
+        Smallest distance, metres (``inf`` with no obstacle on the grid).
+    at
+        The route point where it happens, metres, or ``None``.
+    """
+
+    min_m: float
+    at: tuple[float, float] | None
+
+
+def clearance(route: Points, obstacles: ObstacleSet, unknown: BaseGeometry | None, spec: GridSpec) -> Clearance:
+    """Smallest distance from the route to the true obstacles, measured.
+
+    Exact for obstacles known as geometry (charted polygons and walls, and
+    unknown obstacles); for obstacles known only as cells (raster charts,
+    cells without data) the distance to the cell's square, from route points
+    half a cell apart.
+    """
+    if len(route) < 2:
+        line: BaseGeometry = shapely.points(route[0]) if len(route) else LineString()
+    else:
+        line = LineString(route)
+    best = (math.inf, None)
+    parts = [g for g in list(obstacles.polygons) + list(obstacles.walls) if g is not None and not g.is_empty]
+    if unknown is not None and not unknown.is_empty:
+        parts += [g for g in shapely.get_parts(unknown) if not g.is_empty]
+    if parts:
+        tree = shapely.STRtree(parts)
+        idx, dist = tree.query_nearest(line, return_distance=True, all_matches=False)
+        if len(dist):
+            d = float(dist[0])
+            tree_idx = idx[1] if np.ndim(idx) == 2 else idx
+            g = parts[int(np.ravel(tree_idx)[0])]
+            x, y = shapely.get_coordinates(shapely.shortest_line(line, g))[0]
+            best = (d, (float(x), float(y)))
+    mask = obstacles.mask
+    if mask is not None and mask.any():
+        d, at = _mask_clearance(line, mask, spec)
+        if d < best[0]:
+            best = (d, at)
+    return Clearance(min_m=best[0], at=best[1])
+
+
+def _mask_clearance(line: BaseGeometry, mask: Mask, spec: GridSpec) -> tuple[float, tuple[float, float] | None]:
+    """Distance from a line to cells of ``mask`` taken as squares, metres."""
+    res = spec.resolution
+    pts = shapely.get_coordinates(shapely.segmentize(line, res / 2.0))
+    if not len(pts):
+        return math.inf, None
+    r, c = spec.rowcol(pts[:, 0], pts[:, 1])
+    r = np.clip(r, 0, spec.rows - 1)
+    c = np.clip(c, 0, spec.cols - 1)
+    for pad in (8, 64, 512, max(spec.rows, spec.cols)):
+        r0, r1 = max(int(r.min()) - pad, 0), min(int(r.max()) + pad + 1, spec.rows)
+        c0, c1 = max(int(c.min()) - pad, 0), min(int(c.max()) + pad + 1, spec.cols)
+        crop = mask[r0:r1, c0:c1]
+        if crop.any():
+            break
+    dist = ndimage.distance_transform_edt(~crop, sampling=res)
+    rr = r - r0
+    cc = c - c0
+    d = dist[rr, cc]
+    # A square cell's edge is up to half a cell nearer than its centre.
+    k = int(np.argmin(d))
+    return max(float(d[k]) - res / 2.0, 0.0), (float(pts[k, 0]), float(pts[k, 1]))
+
+
+@dataclass(frozen=True)
+class Excursion:
+    """How far the route goes outside the search area.
+
+    Attributes
+    ----------
+    length_m
+        Route length outside the area, metres.
+    max_distance_m
+        Farthest a route point gets from the area, metres.
+    """
+
+    length_m: float
+    max_distance_m: float
+
+
+def excursion(route: Points, area: BaseGeometry, resolution_m: float) -> Excursion:
+    """Length and depth of the route's excursions outside the area."""
+    if len(route) < 2:
+        return Excursion(0.0, 0.0)
+    line = LineString(route)
+    outside = line.difference(area)
+    if outside.is_empty:
+        return Excursion(0.0, 0.0)
+    pts = shapely.points(shapely.get_coordinates(shapely.segmentize(outside, resolution_m)))
+    far = float(shapely.distance(pts, area).max()) if len(pts) else 0.0
+    return Excursion(length_m=float(outside.length), max_distance_m=far)

@@ -1,0 +1,406 @@
+"""The simulation: the vehicle sails the legs of a pattern and hands obstacles to the avoider.
+
+The vehicle sails each leg's M-line straight. A straight move is checked at
+once against the planner's free cells over the whole remaining line (the
+supercover of the segment, a few vectorised array lookups), so open water
+costs the same whether it is 100 m or 50 km long: the cost grows with the
+obstacle border met, not with track length. Where the line is blocked the
+vehicle stops at the hit point, in the last free cell, and the avoider
+takes it round to the leave point, from where it sails on.
+
+The simulation knows the true world (charted and unknown obstacles); the
+avoider sees only what its sensor and its follow grid give it. Water the
+vehicle cannot reach (cut off by land, or by an unknown obstacle) is found
+by labelling the follow grid once; lanes and lane parts in it are skipped
+and reported, never looped on.
+
+Frames: metres in the local CRS; bearings clockwise from grid north.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import numpy.typing as npt
+from scipy import ndimage
+
+from usvplan.avoid.base import Avoider, Bypass, FollowGrid, Hit, MLine, XY, path_length
+from usvplan.errors import PlanningError
+from usvplan.gridline import segment_cells
+from usvplan.params import require_positive
+from usvplan.sensor import RangeSensor
+from usvplan.sweep.base import Leg, SweepPlan
+
+Mask = npt.NDArray[np.bool_]
+
+KNOT_M_S = 1852.0 / 3600.0
+
+_FOUR = ndimage.generate_binary_structure(2, 1)
+_EIGHT = ndimage.generate_binary_structure(2, 2)
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """The vehicle's kinematics.
+
+    Attributes
+    ----------
+    speed_kn
+        Constant speed through the water, knots.
+    turn_rate_deg_s
+        Largest rate of turn, degrees per second (the paper's r in section
+        2.1); with the speed it sets the smallest turning radius.
+    """
+
+    speed_kn: float = 6.0
+    turn_rate_deg_s: float = 10.0
+
+    def __post_init__(self) -> None:
+        require_positive(self.speed_kn, "--speed")
+        require_positive(self.turn_rate_deg_s, "--turn-rate")
+
+    @property
+    def speed_m_s(self) -> float:
+        """Speed, metres per second."""
+        return self.speed_kn * KNOT_M_S
+
+    @property
+    def turn_radius_m(self) -> float:
+        """Smallest turning radius at speed, metres."""
+        return self.speed_m_s / math.radians(self.turn_rate_deg_s)
+
+
+@dataclass(frozen=True, eq=False)
+class SimWorld:
+    """What the simulation sails on.
+
+    Attributes
+    ----------
+    grid
+        The planner's free cells (contact or safe), frame blocked.
+    sensor
+        The range sensor on the true world.
+    reachable
+        Follow-grid cells 4-connected to the vehicle's water.
+    """
+
+    grid: FollowGrid
+    sensor: RangeSensor
+    reachable: Mask
+    _labels: list[npt.NDArray[np.int32]] = field(default_factory=list, repr=False)
+    _slices: list[list[tuple[slice, slice] | None]] = field(default_factory=list, repr=False)
+    _perimeters: dict[int, int] = field(default_factory=dict, repr=False)
+
+    def budget_for(self, blocked_cell: int) -> int:
+        """Follower steps allowed round the obstacle containing ``blocked_cell``.
+
+        Proportional to the obstacle's perimeter (its cell edges facing free
+        water): one loop round it needs at most one move per edge and one
+        turn per edge; mode 3 sails a loop and up to half of one more.
+        """
+        if not self._labels:
+            labels, _ = ndimage.label(~self.grid.mask, structure=_EIGHT)
+            self._labels.append(labels.astype(np.int32, copy=False))
+            self._slices.append(ndimage.find_objects(self._labels[0]))
+        labels = self._labels[0]
+        r, c = divmod(blocked_cell, self.grid.cols)
+        lab = int(labels[r, c])
+        if lab not in self._perimeters:
+            sl = self._slices[0][lab - 1] if lab > 0 else None
+            self._perimeters[lab] = _perimeter(labels, lab, sl)
+        return 4 * self._perimeters[lab] + 64
+
+
+def _perimeter(labels: npt.NDArray[np.int32], lab: int, sl: tuple[slice, slice] | None) -> int:
+    """Cell edges between component ``lab`` and cells not in it."""
+    if sl is None:
+        sl = (slice(0, labels.shape[0]), slice(0, labels.shape[1]))
+    r0 = max(sl[0].start - 1, 0)
+    r1 = min(sl[0].stop + 1, labels.shape[0])
+    c0 = max(sl[1].start - 1, 0)
+    c1 = min(sl[1].stop + 1, labels.shape[1])
+    m = np.pad(labels[r0:r1, c0:c1] == lab, 1)
+    return int(
+        np.count_nonzero(m[1:, :] != m[:-1, :]) + np.count_nonzero(m[:, 1:] != m[:, :-1])
+    )
+
+
+def make_sim_world(grid: FollowGrid, sensor: RangeSensor, area_mask: Mask) -> SimWorld:
+    """Label the follow grid and keep the component with most cells in the area."""
+    labels, n = ndimage.label(grid.mask, structure=_FOUR)
+    if n == 0:
+        raise PlanningError("no water the vehicle can sail, at this safety distance, on the grid")
+    counts = np.bincount(np.where(area_mask, labels, 0).ravel(), minlength=n + 1)
+    counts[0] = 0
+    best = int(np.argmax(counts))
+    if counts[best] == 0:
+        raise PlanningError("no water the vehicle can sail inside the search area at this safety distance")
+    return SimWorld(grid=grid, sensor=sensor, reachable=np.asarray(labels == best))
+
+
+@dataclass(frozen=True)
+class BypassEvent:
+    """One obstacle met and gone round."""
+
+    leg: int
+    lane: int | None
+    hit: XY
+    bypass: Bypass
+
+
+@dataclass(frozen=True)
+class LegRecord:
+    """How one leg went.
+
+    Attributes
+    ----------
+    index
+        Leg index in the pattern.
+    kind
+        ``"lane"`` or ``"transit"``.
+    lane
+        Lane number, for lanes.
+    status
+        ``"sailed"``, ``"partial"`` (part of it could not be reached),
+        ``"skipped"`` (none of it could), ``"stopped"`` (the avoider gave up).
+    reason
+        Why not all of it was sailed.
+    """
+
+    index: int
+    kind: Literal["lane", "transit"]
+    lane: int | None
+    status: Literal["sailed", "partial", "skipped", "stopped"]
+    reason: str | None = None
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """The simulated search.
+
+    Attributes
+    ----------
+    path
+        Every position the vehicle steered for, in order, metres: straight
+        between consecutive points.
+    bypass_spans
+        ``(first, last)`` indices in ``path`` of each bypass.
+    bypasses
+        The obstacles met.
+    legs
+        One record per leg.
+    start
+        Where the vehicle started.
+    """
+
+    path: list[XY]
+    bypass_spans: list[tuple[int, int]]
+    bypasses: list[BypassEvent]
+    legs: list[LegRecord]
+    start: XY
+
+    @property
+    def length_m(self) -> float:
+        """Length of the path, metres."""
+        return path_length(self.path)
+
+    @property
+    def bypass_length_m(self) -> float:
+        """Length sailed going round obstacles, metres."""
+        return float(sum(e.bypass.length_m for e in self.bypasses))
+
+
+def first_block(grid: FollowGrid, mline: MLine, start: XY, leg: int) -> Hit | None:
+    """Where sailing from ``start`` to the M-line's goal meets a blocked cell.
+
+    Returns ``None`` when the whole way is free. The hit's cell is the last
+    free cell the vehicle is in; its blocked cell is a 4-neighbour of it.
+    """
+    spec = grid.spec
+    sc = segment_cells(spec, start, mline.b)
+    rows, cols = sc.rows, sc.cols
+    inside = spec.contains_rc(rows, cols)
+    rr = np.clip(rows, 0, spec.rows - 1)
+    cc = np.clip(cols, 0, spec.cols - 1)
+    ok = inside & grid.mask[rr, cc]
+    bad_corner = np.zeros_like(ok)
+    corners = np.flatnonzero(sc.corner)
+    for i in corners:
+        (r1, c1), (r2, c2) = sc.side_cells(int(i))
+        f1 = 0 <= r1 < spec.rows and 0 <= c1 < spec.cols and bool(grid.mask[r1, c1])
+        f2 = 0 <= r2 < spec.rows and 0 <= c2 < spec.cols and bool(grid.mask[r2, c2])
+        if not (f1 and f2):
+            bad_corner[i] = True
+    blocked = ~ok | bad_corner
+    if not blocked.any():
+        return None
+    j = int(np.argmax(blocked))
+    if j == 0:
+        raise PlanningError("the vehicle is in a blocked cell (internal error)")
+    seg = MLine(start, mline.b)
+
+    def on_mline(t_seg: float) -> tuple[XY, float]:
+        p = seg.point(t_seg)
+        return p, mline.t(p)
+
+    if sc.corner[j]:
+        (r1, c1), (r2, c2) = sc.side_cells(j)
+        f1 = 0 <= r1 < spec.rows and 0 <= c1 < spec.cols and bool(grid.mask[r1, c1])
+        f2 = 0 <= r2 < spec.rows and 0 <= c2 < spec.cols and bool(grid.mask[r2, c2])
+        if not (f1 and f2):
+            h_rc = (int(rows[j - 1]), int(cols[j - 1]))
+            b_rc = (r1, c1) if not f1 else (r2, c2)
+            point, t = on_mline(float((sc.t0[j - 1] + sc.t1[j - 1]) / 2.0))
+        else:
+            # Both corner cells free, the next main cell blocked: the vehicle
+            # reaches the corner point and stands in a corner cell beside it.
+            h_rc = (r1, c1)
+            b_rc = (int(rows[j]), int(cols[j]))
+            point, t = on_mline(float(sc.t0[j]))
+    else:
+        h_rc = (int(rows[j - 1]), int(cols[j - 1]))
+        b_rc = (int(rows[j]), int(cols[j]))
+        point, t = on_mline(float((sc.t0[j - 1] + sc.t1[j - 1]) / 2.0))
+    dr, dc = b_rc[0] - h_rc[0], b_rc[1] - h_rc[1]
+    direction = {(0, 1): 0, (-1, 0): 1, (0, -1): 2, (1, 0): 3}[(dr, dc)]
+    return Hit(
+        mline=mline,
+        point=point,
+        t=t,
+        cell=grid.index(*h_rc),
+        blocked=grid.index(*b_rc),
+        direction=direction,
+        leg=leg,
+    )
+
+
+def _reachable_span(sw: SimWorld, a: XY, b: XY) -> tuple[XY, XY] | None:
+    """The first and last points of ``a -> b`` in reachable follow-grid cells."""
+    spec = sw.grid.spec
+    sc = segment_cells(spec, a, b)
+    inside = spec.contains_rc(sc.rows, sc.cols)
+    rr = np.clip(sc.rows, 0, spec.rows - 1)
+    cc = np.clip(sc.cols, 0, spec.cols - 1)
+    ok = inside & sw.reachable[rr, cc]
+    if not ok.any():
+        return None
+    i0 = int(np.argmax(ok))
+    i1 = int(ok.size - 1 - np.argmax(ok[::-1]))
+    seg = MLine(a, b)
+    p0 = a if i0 == 0 else seg.point(float((sc.t0[i0] + sc.t1[i0]) / 2.0))
+    p1 = b if i1 == ok.size - 1 else seg.point(float((sc.t0[i1] + sc.t1[i1]) / 2.0))
+    return p0, p1
+
+
+def _in_reachable(sw: SimWorld, p: XY) -> bool:
+    s = sw.grid.spec
+    r, c = s.rowcol(p[0], p[1])
+    return bool(s.contains_rc(r, c)) and bool(sw.reachable[int(r), int(c)])
+
+
+def simulate(plan: SweepPlan, sw: SimWorld, avoider: Avoider) -> SimResult:
+    """Sail the pattern's legs with ``avoider`` going round what lies across them.
+
+    Lanes are sailed on their own line between their first and last points
+    in water the vehicle can reach; transits run from wherever the vehicle
+    is to the next lane's start.
+    """
+    legs = list(plan.legs)
+    records: list[LegRecord] = []
+    # The reachable span of every lane, on the lane's own line.
+    spans: dict[int, tuple[XY, XY] | None] = {}
+    for k, leg in enumerate(legs):
+        if leg.kind == "lane":
+            spans[k] = _reachable_span(sw, leg.start, leg.end)
+    first_lane = next((k for k in spans if spans[k] is not None), None)
+    if first_lane is None:
+        raise PlanningError("no lane of the pattern lies in water the vehicle can reach")
+    start: XY
+    if legs[0].kind == "transit" and _in_reachable(sw, legs[0].start):
+        start = legs[0].start
+    else:
+        span = spans[first_lane]
+        assert span is not None
+        start = span[0]
+    pos = start
+    path: list[XY] = [pos]
+    bypass_spans: list[tuple[int, int]] = []
+    events: list[BypassEvent] = []
+    for k, leg in enumerate(legs):
+        if leg.kind == "lane":
+            span = spans[k]
+            if span is None:
+                records.append(LegRecord(k, "lane", leg.lane, "skipped", "no part of the lane is in water the vehicle can reach"))
+                continue
+            a, b = span
+            if math.dist(pos, a) > 1e-6:
+                # The previous transit could not end on the lane: get there first.
+                status, pos = _sail(sw, avoider, MLine(pos, a), pos, k, None, path, bypass_spans, events)
+                if status is not None:
+                    records.append(LegRecord(k, "lane", leg.lane, "stopped", status))
+                    continue
+            status, pos = _sail(sw, avoider, MLine(a, b), pos, k, leg.lane, path, bypass_spans, events)
+            partial = math.dist(a, leg.start) > 1e-6 or math.dist(b, leg.end) > 1e-6
+            if status is not None:
+                records.append(LegRecord(k, "lane", leg.lane, "stopped", status))
+            elif partial:
+                records.append(LegRecord(k, "lane", leg.lane, "partial", "part of the lane is in water the vehicle cannot reach"))
+            else:
+                records.append(LegRecord(k, "lane", leg.lane, "sailed"))
+        else:
+            target = _transit_target(legs, spans, k)
+            if target is None:
+                records.append(LegRecord(k, "transit", None, "skipped", "no reachable lane follows"))
+                continue
+            status, pos = _sail(sw, avoider, MLine(pos, target), pos, k, None, path, bypass_spans, events)
+            records.append(LegRecord(k, "transit", None, "sailed" if status is None else "stopped", status))
+    return SimResult(path=path, bypass_spans=bypass_spans, bypasses=events, legs=records, start=start)
+
+
+def _transit_target(legs: list[Leg], spans: dict[int, tuple[XY, XY] | None], k: int) -> XY | None:
+    """Where a transit should end: the start of the next lane's reachable span."""
+    for j in range(k + 1, len(legs)):
+        if legs[j].kind == "lane":
+            span = spans[j]
+            if span is not None:
+                return span[0]
+    return None
+
+
+def _sail(
+    sw: SimWorld,
+    avoider: Avoider,
+    mline: MLine,
+    pos: XY,
+    leg: int,
+    lane: int | None,
+    path: list[XY],
+    bypass_spans: list[tuple[int, int]],
+    events: list[BypassEvent],
+) -> tuple[str | None, XY]:
+    """Sail one M-line from ``pos``; return (why it stopped, or None; where it is)."""
+    if mline.length < 1e-9:
+        return None, pos
+    cur = pos
+    for _ in range(int(mline.length / (0.5 * sw.grid.spec.resolution)) + 8):
+        hit = first_block(sw.grid, mline, cur, leg)
+        if hit is None:
+            path.append(mline.b)
+            return None, mline.b
+        path.append(hit.point)
+        first = len(path) - 1
+        bp = avoider.bypass(hit, sw.grid, sw.budget_for(hit.blocked))
+        path.extend(bp.path[1:])
+        bypass_spans.append((first, len(path) - 1))
+        events.append(BypassEvent(leg=leg, lane=lane, hit=hit.point, bypass=bp))
+        if bp.outcome != "left" or bp.leave is None:
+            return {
+                "unreachable": "went right round the obstacle without finding the way on: the goal is cut off",
+                "budget": "stopped by the step budget going round an obstacle",
+                "trapped": "trapped: no free cell around the vehicle",
+            }.get(bp.outcome, bp.outcome), path[-1]
+        cur = bp.leave
+    return "no progress along the M-line", cur
