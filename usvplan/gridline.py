@@ -14,6 +14,7 @@ are diagonal neighbours and the two side cells are 4-neighbours of both.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -104,4 +105,68 @@ def segment_clear(spec: GridSpec, free: npt.NDArray[np.bool_], p: tuple[float, f
         for r, c in sc.side_cells(int(i)):
             if not (0 <= r < spec.rows and 0 <= c < spec.cols) or not free[r, c]:
                 return False
+    return True
+
+
+def segment_clear_cells(
+    cells: bytearray, rows: int, cols: int, west: float, north: float, res: float, p: tuple[float, float], q: tuple[float, float]
+) -> bool:
+    """:func:`segment_clear` on a flat byte grid, stepping cell by cell (Amanatides-Woo).
+
+    The short segments of a route simplification cost a few microseconds
+    this way, against tens for the vectorised supercover.
+    """
+    u0 = (p[0] - west) / res
+    v0 = (north - p[1]) / res
+    u1 = (q[0] - west) / res
+    v1 = (north - q[1]) / res
+    c = math.floor(u0)
+    r = math.floor(v0)
+    c_end = math.floor(u1)
+    r_end = math.floor(v1)
+
+    def free(rr: int, cc: int) -> bool:
+        return 0 <= rr < rows and 0 <= cc < cols and bool(cells[rr * cols + cc])
+
+    if not free(r, c):
+        return False
+    du, dv = u1 - u0, v1 - v0
+    inf = math.inf
+    if du > 0:
+        step_c, t_max_x, t_dx = 1, (c + 1 - u0) / du, 1.0 / du
+    elif du < 0:
+        step_c, t_max_x, t_dx = -1, (u0 - c) / -du, -1.0 / du
+    else:
+        step_c, t_max_x, t_dx = 0, inf, inf
+    if dv > 0:
+        step_r, t_max_y, t_dy = 1, (r + 1 - v0) / dv, 1.0 / dv
+    elif dv < 0:
+        step_r, t_max_y, t_dy = -1, (v0 - r) / -dv, -1.0 / dv
+    else:
+        step_r, t_max_y, t_dy = 0, inf, inf
+    for _ in range(abs(c_end - c) + abs(r_end - r) + 2):
+        if r == r_end and c == c_end:
+            return True
+        if abs(t_max_x - t_max_y) < 1e-12:
+            if t_max_x > 1.0:
+                return True
+            # Through a corner: both cells beside it must be free too.
+            if not (free(r, c + step_c) and free(r + step_r, c)):
+                return False
+            c += step_c
+            r += step_r
+            t_max_x += t_dx
+            t_max_y += t_dy
+        elif t_max_x < t_max_y:
+            if t_max_x > 1.0:
+                return True
+            c += step_c
+            t_max_x += t_dx
+        else:
+            if t_max_y > 1.0:
+                return True
+            r += step_r
+            t_max_y += t_dy
+        if not free(r, c):
+            return False
     return True

@@ -17,7 +17,8 @@ from scipy import ndimage
 from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
-from usvplan.gridline import segment_clear
+from usvplan.gridline import segment_clear_cells
+from usvplan.avoid.base import FollowGrid
 from usvplan.world import GridSpec, ObstacleSet
 
 Mask = npt.NDArray[np.bool_]
@@ -63,12 +64,42 @@ def turns(points: Points, threshold_deg: float = TURN_THRESHOLD_DEG) -> int:
     return int(np.count_nonzero(course_changes_deg(points) > threshold_deg))
 
 
-def simplify_clear(points: Points, tolerance: float, spec: GridSpec, free: Mask) -> Points:
-    """Ramer-Douglas-Peucker that keeps every straight stretch on free cells.
+def simplify_clear(points: Points, tolerance: float, grid: FollowGrid) -> Points:
+    """Douglas-Peucker that keeps every straight stretch on the grid's free cells.
 
     A span is replaced by its chord only when no point strays more than
-    ``tolerance`` metres from it *and* every cell the chord touches is free.
+    ``tolerance`` metres from it *and* every cell the chord touches is free
+    (corner cells included).
+    GEOS simplifies first (fast, blind to obstacles); every chord it keeps is
+    then checked, and the spans whose chord is not clear are simplified again
+    by :func:`_rdp_clear`, which checks as it goes.
     """
+    n = len(points)
+    if n <= 64:
+        return _rdp_clear(points, tolerance, grid)
+    coarse = np.asarray(LineString(points).simplify(tolerance, preserve_topology=False).coords)
+    # The kept vertices are a subsequence of the input: walk to their indices.
+    idx = []
+    i = 0
+    for v in coarse:
+        while i < n and not (points[i, 0] == v[0] and points[i, 1] == v[1]):
+            i += 1
+        if i == n:
+            return _rdp_clear(points, tolerance, grid)
+        idx.append(i)
+    out = [points[idx[0]][None, :]]
+    for a, b in zip(idx[:-1], idx[1:]):
+        pa = (float(points[a, 0]), float(points[a, 1]))
+        pb = (float(points[b, 0]), float(points[b, 1]))
+        if b == a + 1 or _clear(grid, pa, pb):
+            out.append(points[b][None, :])
+        else:
+            out.append(_rdp_clear(points[a : b + 1], tolerance, grid)[1:])
+    return np.concatenate(out)
+
+
+def _rdp_clear(points: Points, tolerance: float, grid: FollowGrid) -> Points:
+    """Ramer-Douglas-Peucker checking each chord against the free cells."""
     n = len(points)
     if n <= 2:
         return points
@@ -88,13 +119,18 @@ def simplify_clear(points: Points, tolerance: float, spec: GridSpec, free: Mask)
         else:
             d = np.abs((mid[:, 0] - a[0]) * seg[1] - (mid[:, 1] - a[1]) * seg[0]) / L
         k = int(np.argmax(d))
-        if d[k] <= tolerance and segment_clear(spec, free, (float(a[0]), float(a[1])), (float(b[0]), float(b[1]))):
+        if d[k] <= tolerance and _clear(grid, (float(a[0]), float(a[1])), (float(b[0]), float(b[1]))):
             continue
         split = i + 1 + k
         keep[split] = True
         stack.append((i, split))
         stack.append((split, j))
     return points[keep]
+
+
+def _clear(grid: FollowGrid, p: tuple[float, float], q: tuple[float, float]) -> bool:
+    s = grid.spec
+    return segment_clear_cells(grid.cells, s.rows, s.cols, s.west, s.north, s.resolution, p, q)
 
 
 @dataclass(frozen=True)
@@ -120,30 +156,55 @@ def clearance(route: Points, obstacles: ObstacleSet, unknown: BaseGeometry | Non
     unknown obstacles); for obstacles known only as cells (raster charts,
     cells without data) the distance to the cell's square, from route points
     half a cell apart.
+
+    Notes
+    -----
+    A long route against a long coast is cut down to size on both sides:
+    the route into chunks of at most 256 points, the obstacles into tiles of
+    about 2 km, so that each exact distance is between small geometries and
+    an STR-tree finds, for each chunk, the nearest tile.
     """
-    if len(route) < 2:
-        line: BaseGeometry = shapely.points(route[0]) if len(route) else LineString()
-    else:
-        line = LineString(route)
-    best = (math.inf, None)
     parts = [g for g in list(obstacles.polygons) + list(obstacles.walls) if g is not None and not g.is_empty]
     if unknown is not None and not unknown.is_empty:
         parts += [g for g in shapely.get_parts(unknown) if not g.is_empty]
+    best: tuple[float, tuple[float, float] | None] = (math.inf, None)
+    if len(route) == 0:
+        return Clearance(math.inf, None)
+    if len(route) == 1:
+        route = np.vstack([route, route])
+    chunks = [LineString(route[i : i + 256]) for i in range(0, max(len(route) - 1, 1), 255)]
     if parts:
-        tree = shapely.STRtree(parts)
-        idx, dist = tree.query_nearest(line, return_distance=True, all_matches=False)
+        tiles = _tiles(parts, 2000.0)
+        tree = shapely.STRtree(tiles)
+        (ci, ti), dist = tree.query_nearest(chunks, return_distance=True, all_matches=False)
         if len(dist):
-            d = float(dist[0])
-            tree_idx = idx[1] if np.ndim(idx) == 2 else idx
-            g = parts[int(np.ravel(tree_idx)[0])]
-            x, y = shapely.get_coordinates(shapely.shortest_line(line, g))[0]
-            best = (d, (float(x), float(y)))
+            k = int(np.argmin(dist))
+            x, y = shapely.get_coordinates(shapely.shortest_line(chunks[int(ci[k])], tiles[int(ti[k])]))[0]
+            best = (float(dist[k]), (float(x), float(y)))
     mask = obstacles.mask
     if mask is not None and mask.any():
-        d, at = _mask_clearance(line, mask, spec)
+        d, at = _mask_clearance(LineString(route), mask, spec)
         if d < best[0]:
             best = (d, at)
     return Clearance(min_m=best[0], at=best[1])
+
+
+def _tiles(parts: list[BaseGeometry], size: float) -> list[BaseGeometry]:
+    """Geometries cut into pieces no larger than ``size`` metres square."""
+    out: list[BaseGeometry] = []
+    for g in parts:
+        minx, miny, maxx, maxy = g.bounds
+        if maxx - minx <= size and maxy - miny <= size:
+            out.append(g)
+            continue
+        xs = np.arange(math.floor(minx / size) * size, maxx + size, size)
+        ys = np.arange(math.floor(miny / size) * size, maxy + size, size)
+        for x0 in xs[:-1]:
+            for y0 in ys[:-1]:
+                piece = shapely.clip_by_rect(g, x0, y0, x0 + size, y0 + size)
+                if not piece.is_empty:
+                    out.append(piece)
+    return out
 
 
 def _mask_clearance(line: BaseGeometry, mask: Mask, spec: GridSpec) -> tuple[float, tuple[float, float] | None]:
@@ -187,13 +248,33 @@ class Excursion:
 
 
 def excursion(route: Points, area: BaseGeometry, resolution_m: float) -> Excursion:
-    """Length and depth of the route's excursions outside the area."""
+    """Length and depth of the route's excursions outside the area.
+
+    Only the segments that may leave the area are looked at closely (an end
+    outside, or, for an area that is not convex, crossing its boundary):
+    they are measured on points a cell apart.
+    """
     if len(route) < 2:
         return Excursion(0.0, 0.0)
-    line = LineString(route)
-    outside = line.difference(area)
-    if outside.is_empty:
+    shapely.prepare(area)
+    inside_v = shapely.contains_xy(area, route[:, 0], route[:, 1])
+    suspect = ~inside_v[:-1] | ~inside_v[1:]
+    if not area.equals(area.convex_hull):
+        candidates = np.flatnonzero(~suspect)
+        if len(candidates):
+            segs = shapely.linestrings(np.stack([route[candidates], route[candidates + 1]], axis=1))
+            suspect[candidates[shapely.intersects(segs, area.boundary)]] = True
+    idx = np.flatnonzero(suspect)
+    if not len(idx):
         return Excursion(0.0, 0.0)
-    pts = shapely.points(shapely.get_coordinates(shapely.segmentize(outside, resolution_m)))
-    far = float(shapely.distance(pts, area).max()) if len(pts) else 0.0
-    return Excursion(length_m=float(outside.length), max_distance_m=far)
+    length_out = 0.0
+    far = 0.0
+    for k in idx:
+        seg = LineString(route[k : k + 2])
+        pts = shapely.get_coordinates(shapely.segmentize(seg, resolution_m))
+        inside = shapely.contains_xy(area, pts[:, 0], pts[:, 1])
+        steps = np.hypot(*np.diff(pts, axis=0).T)
+        length_out += float(steps[~inside[:-1] & ~inside[1:]].sum())
+        if (~inside).any():
+            far = max(far, float(shapely.distance(shapely.points(pts[~inside]), area).max()))
+    return Excursion(length_m=length_out, max_distance_m=far)

@@ -198,7 +198,7 @@ def plan_mission(world: GridWorld, area: BaseGeometry, params: MissionParams, un
     avoider = make_avoider(params.planner)
     obstacle, safe, near, unknown_set = true_world(world, unknown, params.sensor.range_m)
     follow_mask = ~obstacle if avoider.clearance == "contact" else safe
-    grid = FollowGrid(world.spec, follow_mask)
+    grid = FollowGrid(world.spec, follow_mask, edge_band_m=world.safety_m)
     sensor = RangeSensor(world.spec, obstacle, params.sensor, near=near)
     sw = make_sim_world(grid, sensor, world.area_mask)
     timings["true_world"] = time.perf_counter() - t
@@ -254,7 +254,7 @@ def _route(sim: SimResult, grid: FollowGrid) -> tuple[Points, list[Points]]:
     for first, last in sim.bypass_spans:
         if first > cursor:
             pieces.append(path[cursor:first])
-        b = simplify_clear(as_points(path[first : last + 1]), spec.resolution / 2.0, spec, grid.mask)
+        b = simplify_clear(as_points(path[first : last + 1]), spec.resolution / 2.0, grid)
         bypasses.append(b)
         pieces.append(b)
         cursor = last + 1

@@ -27,7 +27,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy import ndimage
 
-from usvplan.avoid.base import Avoider, Bypass, FollowGrid, Hit, MLine, XY, path_length
+from usvplan.avoid.base import XY, Avoider, Bypass, FollowGrid, MLine, first_block, path_length
 from usvplan.errors import PlanningError
 from usvplan.gridline import segment_cells
 from usvplan.params import require_positive
@@ -211,70 +211,6 @@ class SimResult:
     def bypass_length_m(self) -> float:
         """Length sailed going round obstacles, metres."""
         return float(sum(e.bypass.length_m for e in self.bypasses))
-
-
-def first_block(grid: FollowGrid, mline: MLine, start: XY, leg: int) -> Hit | None:
-    """Where sailing from ``start`` to the M-line's goal meets a blocked cell.
-
-    Returns ``None`` when the whole way is free. The hit's cell is the last
-    free cell the vehicle is in; its blocked cell is a 4-neighbour of it.
-    """
-    spec = grid.spec
-    sc = segment_cells(spec, start, mline.b)
-    rows, cols = sc.rows, sc.cols
-    inside = spec.contains_rc(rows, cols)
-    rr = np.clip(rows, 0, spec.rows - 1)
-    cc = np.clip(cols, 0, spec.cols - 1)
-    ok = inside & grid.mask[rr, cc]
-    bad_corner = np.zeros_like(ok)
-    corners = np.flatnonzero(sc.corner)
-    for i in corners:
-        (r1, c1), (r2, c2) = sc.side_cells(int(i))
-        f1 = 0 <= r1 < spec.rows and 0 <= c1 < spec.cols and bool(grid.mask[r1, c1])
-        f2 = 0 <= r2 < spec.rows and 0 <= c2 < spec.cols and bool(grid.mask[r2, c2])
-        if not (f1 and f2):
-            bad_corner[i] = True
-    blocked = ~ok | bad_corner
-    if not blocked.any():
-        return None
-    j = int(np.argmax(blocked))
-    if j == 0:
-        raise PlanningError("the vehicle is in a blocked cell (internal error)")
-    seg = MLine(start, mline.b)
-
-    def on_mline(t_seg: float) -> tuple[XY, float]:
-        p = seg.point(t_seg)
-        return p, mline.t(p)
-
-    if sc.corner[j]:
-        (r1, c1), (r2, c2) = sc.side_cells(j)
-        f1 = 0 <= r1 < spec.rows and 0 <= c1 < spec.cols and bool(grid.mask[r1, c1])
-        f2 = 0 <= r2 < spec.rows and 0 <= c2 < spec.cols and bool(grid.mask[r2, c2])
-        if not (f1 and f2):
-            h_rc = (int(rows[j - 1]), int(cols[j - 1]))
-            b_rc = (r1, c1) if not f1 else (r2, c2)
-            point, t = on_mline(float((sc.t0[j - 1] + sc.t1[j - 1]) / 2.0))
-        else:
-            # Both corner cells free, the next main cell blocked: the vehicle
-            # reaches the corner point and stands in a corner cell beside it.
-            h_rc = (r1, c1)
-            b_rc = (int(rows[j]), int(cols[j]))
-            point, t = on_mline(float(sc.t0[j]))
-    else:
-        h_rc = (int(rows[j - 1]), int(cols[j - 1]))
-        b_rc = (int(rows[j]), int(cols[j]))
-        point, t = on_mline(float((sc.t0[j - 1] + sc.t1[j - 1]) / 2.0))
-    dr, dc = b_rc[0] - h_rc[0], b_rc[1] - h_rc[1]
-    direction = {(0, 1): 0, (-1, 0): 1, (0, -1): 2, (1, 0): 3}[(dr, dc)]
-    return Hit(
-        mline=mline,
-        point=point,
-        t=t,
-        cell=grid.index(*h_rc),
-        blocked=grid.index(*b_rc),
-        direction=direction,
-        leg=leg,
-    )
 
 
 def _reachable_span(sw: SimWorld, a: XY, b: XY) -> tuple[XY, XY] | None:

@@ -29,6 +29,7 @@ from typing import Literal, Protocol
 import numpy as np
 import numpy.typing as npt
 
+from usvplan.gridline import segment_cells
 from usvplan.world import GridSpec
 
 XY = tuple[float, float]
@@ -52,7 +53,7 @@ class FollowGrid:
         vehicle, the true safe water for one keeping a safety distance.
     """
 
-    def __init__(self, spec: GridSpec, free: Mask) -> None:
+    def __init__(self, spec: GridSpec, free: Mask, edge_band_m: float = 0.0) -> None:
         self.spec = spec
         f = free.copy()
         f[0, :] = f[-1, :] = False
@@ -61,6 +62,7 @@ class FollowGrid:
         self.cells = bytearray(f.astype(np.uint8).ravel().tobytes())
         self.cols = spec.cols
         self.offsets = (1, -spec.cols, -1, spec.cols)
+        self.edge = bytearray(_edge_cells(f, spec, edge_band_m).astype(np.uint8).ravel().tobytes())
 
     def index(self, row: int, col: int) -> int:
         """Flat index of a cell."""
@@ -91,6 +93,25 @@ class FollowGrid:
         c = math.floor((x - s.west) / s.resolution)
         r = math.floor((s.north - y) / s.resolution)
         return r * self.cols + c
+
+
+def _edge_cells(free: Mask, spec: GridSpec, band_m: float) -> Mask:
+    """Free cells beside a blocked cell near the grid's edge: where a follower meets the edge.
+
+    "Near" is within the safety band and two more cells of the border, so
+    the coast running into the edge counts as the edge once it gets there.
+    """
+    k = int(math.ceil(band_m / spec.resolution)) + 3
+    near_border = np.zeros(free.shape, dtype=bool)
+    near_border[:k, :] = near_border[-k:, :] = True
+    near_border[:, :k] = near_border[:, -k:] = True
+    blocked = ~free & near_border
+    touch = np.zeros_like(blocked)
+    touch[1:, :] |= blocked[:-1, :]
+    touch[:-1, :] |= blocked[1:, :]
+    touch[:, 1:] |= blocked[:, :-1]
+    touch[:, :-1] |= blocked[:, 1:]
+    return free & touch
 
 
 @dataclass(frozen=True)
@@ -160,7 +181,7 @@ class Hit:
     leg: int
 
 
-Outcome = Literal["left", "unreachable", "budget", "trapped"]
+Outcome = Literal["left", "unreachable", "budget", "trapped", "edge"]
 
 
 @dataclass(frozen=True)
@@ -260,6 +281,91 @@ class Trace:
     steps: int
 
 
+def follow_turning_back(grid: FollowGrid, hit: Hit, hand: Hand, budget: int) -> tuple[list[int], Trace, Hand]:
+    """Bug2 following with the edge rule: meeting the grid's edge, go back and round the other way.
+
+    Returns the cells sailed (the way out to the edge and back, if any, then
+    the final run), that final run's trace, and the hand it used. When both
+    ways meet the edge, the first way is followed along the edge itself.
+    """
+    first = follow(grid, hit, hand, budget)
+    if first.outcome != "edge":
+        return first.cells, first, hand
+    other: Hand = "left" if hand == "right" else "right"
+    back = first.cells[::-1]
+    second = follow(grid, hit, other, max(budget - first.steps, 0))
+    if second.outcome != "edge":
+        return first.cells + back[1:] + second.cells[1:], second, other
+    back2 = second.cells[::-1]
+    third = follow(grid, hit, hand, budget, stop_at_edge=False)
+    cells = first.cells + back[1:] + second.cells[1:] + back2[1:] + third.cells[1:]
+    return cells, third, hand
+
+
+def first_block(grid: FollowGrid, mline: MLine, start: XY, leg: int) -> Hit | None:
+    """Where sailing from ``start`` to the M-line's goal meets a blocked cell.
+
+    Returns ``None`` when the whole way is free. The hit's cell is the last
+    free cell the vehicle is in; its blocked cell is a 4-neighbour of it.
+    """
+    spec = grid.spec
+    sc = segment_cells(spec, start, mline.b)
+    rows, cols = sc.rows, sc.cols
+    inside = spec.contains_rc(rows, cols)
+    rr = np.clip(rows, 0, spec.rows - 1)
+    cc = np.clip(cols, 0, spec.cols - 1)
+    ok = inside & grid.mask[rr, cc]
+    bad_corner = np.zeros_like(ok)
+    corners = np.flatnonzero(sc.corner)
+    for i in corners:
+        (r1, c1), (r2, c2) = sc.side_cells(int(i))
+        f1 = 0 <= r1 < spec.rows and 0 <= c1 < spec.cols and bool(grid.mask[r1, c1])
+        f2 = 0 <= r2 < spec.rows and 0 <= c2 < spec.cols and bool(grid.mask[r2, c2])
+        if not (f1 and f2):
+            bad_corner[i] = True
+    blocked = ~ok | bad_corner
+    if not blocked.any():
+        return None
+    j = int(np.argmax(blocked))
+    if j == 0:
+        raise ValueError("the vehicle is in a blocked cell")
+    seg = MLine(start, mline.b)
+
+    def on_mline(t_seg: float) -> tuple[XY, float]:
+        p = seg.point(t_seg)
+        return p, mline.t(p)
+
+    if sc.corner[j]:
+        (r1, c1), (r2, c2) = sc.side_cells(j)
+        f1 = 0 <= r1 < spec.rows and 0 <= c1 < spec.cols and bool(grid.mask[r1, c1])
+        f2 = 0 <= r2 < spec.rows and 0 <= c2 < spec.cols and bool(grid.mask[r2, c2])
+        if not (f1 and f2):
+            h_rc = (int(rows[j - 1]), int(cols[j - 1]))
+            b_rc = (r1, c1) if not f1 else (r2, c2)
+            point, t = on_mline(float((sc.t0[j - 1] + sc.t1[j - 1]) / 2.0))
+        else:
+            # Both corner cells free, the next main cell blocked: the vehicle
+            # reaches the corner point and stands in a corner cell beside it.
+            h_rc = (r1, c1)
+            b_rc = (int(rows[j]), int(cols[j]))
+            point, t = on_mline(float(sc.t0[j]))
+    else:
+        h_rc = (int(rows[j - 1]), int(cols[j - 1]))
+        b_rc = (int(rows[j]), int(cols[j]))
+        point, t = on_mline(float((sc.t0[j - 1] + sc.t1[j - 1]) / 2.0))
+    dr, dc = b_rc[0] - h_rc[0], b_rc[1] - h_rc[1]
+    direction = {(0, 1): 0, (-1, 0): 1, (0, -1): 2, (1, 0): 3}[(dr, dc)]
+    return Hit(
+        mline=mline,
+        point=point,
+        t=t,
+        cell=grid.index(*h_rc),
+        blocked=grid.index(*b_rc),
+        direction=direction,
+        leg=leg,
+    )
+
+
 def start_direction(hit_direction: int, hand: Hand) -> int:
     """The heading that puts the blocked cell on the given hand."""
     return (hit_direction + 1) % 4 if hand == "right" else (hit_direction - 1) % 4
@@ -271,6 +377,7 @@ def follow(
     hand: Hand,
     budget: int,
     stop_at_leave: bool = True,
+    stop_at_edge: bool = True,
 ) -> Trace:
     """Follow the obstacle's border from the hit with one hand on the wall.
 
@@ -290,8 +397,12 @@ def follow(
         follower crosses the M-line closer to the goal than the hit point
         and the way along the M-line towards the goal is open. Otherwise
         follow until the loop closes, recording every such crossing.
+    stop_at_edge
+        Stop (outcome ``"edge"``) on reaching the grid's edge: the edge is
+        a wall but not an obstacle to go round, so the caller turns back.
     """
     cells = grid.cells
+    edge = grid.edge if stop_at_edge else bytearray(len(grid.cells))
     off = grid.offsets
     s = grid.spec
     res = s.resolution
@@ -303,6 +414,8 @@ def follow(
     ux, uy = (dx / length, dy / length) if length > 0 else (0.0, 0.0)
     den = length * length if length > 0 else 1.0
     t_min = hit.t + 0.5 * res / max(length, res)
+    # Crossings of the line's extension beyond the goal are not on the M-line.
+    t_max = 1.0 + 1e-9
     turn_wall = -1 if hand == "right" else 1  # towards the wall
     turn_away = -turn_wall
 
@@ -313,6 +426,15 @@ def follow(
     def side(x: float, y: float) -> float:
         return (y - ay) * ux - (x - ax) * uy
 
+    # Reaching the goal's cell, or a free 4-neighbour of it, ends the bypass
+    # at the goal: a goal at the edge of the water may be met before any
+    # crossing of the M-line short of it.
+    gr = math.floor((north - ml.b[1]) / res)
+    gc = math.floor((ml.b[0] - west) / res)
+    goal_near: set[int] = set()
+    if 0 <= gr < s.rows and 0 <= gc < s.cols and cells[gr * cols + gc]:
+        g = gr * cols + gc
+        goal_near = {g} | {g + o for o in off if cells[g + o]}
     c0 = hit.cell
     d0 = start_direction(hit.direction, hand)
     c, d = c0, d0
@@ -346,15 +468,21 @@ def follow(
         path.append(c)
         qx, qy = centre(c)
         sq = side(qx, qy)
-        if (sp > 0.0 >= sq) or (sp < 0.0 <= sq) or (sq == 0.0 and sp != 0.0):
+        if c in goal_near:
+            crossings.append((len(path) - 1, 1.0, ml.b))
+            if stop_at_leave:
+                return Trace(path, len(path) - 1, ml.b, False, crossings, "left", steps)
+        elif (sp > 0.0 >= sq) or (sp < 0.0 <= sq) or (sq == 0.0 and sp != 0.0):
             lam = sp / (sp - sq) if sp != sq else 1.0
             xx, xy_ = px + lam * (qx - px), py + lam * (qy - py)
             t = ((xx - ax) * dx + (xy_ - ay) * dy) / den
-            if t > t_min and _open_towards_goal(grid, xx, xy_, ux, uy, res, t, length):
+            if t_min < t <= t_max and _open_towards_goal(grid, xx, xy_, ux, uy, res, t, length):
                 crossings.append((len(path) - 1, t, (xx, xy_)))
                 if stop_at_leave:
                     return Trace(path, len(path) - 1, (xx, xy_), False, crossings, "left", steps)
         px, py, sp = qx, qy, sq
+        if edge[c]:
+            return Trace(path, None, None, False, crossings, "edge", steps)
         key = c * 4 + d
         if key in seen:
             return Trace(path, None, None, True, crossings, "unreachable", steps)

@@ -5,13 +5,17 @@ border with the obstacle on its right (it always turns left, Lumelsky's
 fixed local direction) and leaves where it meets the M-line again closer to
 the goal than the hit point, with the way to the goal open. Coming back to
 where it started means the goal cannot be reached.
+
+One addition: the grid's edge is a wall, not an obstacle to go round (the
+real obstacle, a coast, goes on beyond it). A follower that meets it goes
+back to the hit point and round the other way, sailing the way back too.
 """
 
 from __future__ import annotations
 
 from typing import Literal
 
-from usvplan.avoid.base import Bypass, FollowGrid, Hit, XY, follow
+from usvplan.avoid.base import XY, Bypass, FollowGrid, Hit, follow_turning_back
 
 
 class Bug2:
@@ -22,8 +26,8 @@ class Bug2:
 
     def bypass(self, hit: Hit, grid: FollowGrid, budget: int) -> Bypass:
         """Follow the border to port until the M-line is met again closer to the goal."""
-        tr = follow(grid, hit, "right", budget, stop_at_leave=True)
-        path: list[XY] = [hit.point] + [grid.centre(i) for i in tr.cells]
+        cells, tr, hand = follow_turning_back(grid, hit, "right", budget)
+        path: list[XY] = [hit.point] + [grid.centre(i) for i in cells]
         if tr.leave_point is not None:
             path.append(tr.leave_point)
         return Bypass(
@@ -31,6 +35,7 @@ class Bug2:
             leave=tr.leave_point,
             outcome=tr.outcome,
             mode="bug2",
-            side="port",
-            steps=tr.steps,
+            side="port" if hand == "right" else "starboard",
+            steps=len(cells),
+            notes=("met the grid's edge and turned back",) if len(cells) > len(tr.cells) else (),
         )

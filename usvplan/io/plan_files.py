@@ -187,9 +187,9 @@ def write_mission_gpx(
     return write_gpx(
         path,
         waypoints=wpts,
-        route=route,  # type: ignore[arg-type]
+        route=route,
         route_name="USV SRCH",
-        track=track,  # type: ignore[arg-type]
+        track=track,
         track_name="USV SIM TRACK",
         planned_speed_kn=m.params.vehicle.speed_kn,
         guid_seed=guid_seed(m, info),
@@ -268,7 +268,8 @@ def report(mission: Mission, info: RunInfo, runtime_s: float, route_names: Seque
             "duration_s": _r(mt.duration_s),
             "speed_m_s": _r(m.params.vehicle.speed_kn * KNOT_M_S, 4),
             "route_points": int(len(m.route)),
-            "route_names": list(route_names),
+            "gpx_routes": len(route_names),
+            "gpx_route_names": list(route_names[:3]) + (["..."] if len(route_names) > 4 else []) + list(route_names[-1:] if len(route_names) > 3 else []),
             "outside_area_length_m": _r(mt.outside.length_m),
             "outside_area_max_m": _r(mt.outside.max_distance_m),
         },

@@ -20,7 +20,7 @@ import pyogrio
 import shapely
 from pyogrio.errors import DataLayerError, DataSourceError
 from pyproj import CRS
-from shapely.geometry import GeometryCollection, MultiPolygon, Polygon, box
+from shapely.geometry import GeometryCollection, LineString, MultiPolygon, Polygon, box
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.chart import VectorChart
@@ -295,9 +295,13 @@ def read_vector_chart(
         if info_crs is None:
             raise FileInputError(path, f"layer {name!r} has no CRS")
         extent_parts.append(to_crs(box(*bounds), info_crs, local_crs))
-        lay = read_layer(path, path, layer=name, bbox=bbox_in(local_crs, info_crs, window))
+        src_window = bbox_in(local_crs, info_crs, window)
+        lay = read_layer(path, path, layer=name, bbox=src_window)
         valid = [g if g.is_valid else make_polygonal_valid(g) if "Polygon" in g.geom_type else g
                  for g in lay.geoms if g is not None and not g.is_empty]
+        land_beyond, walls_beyond = beyond_clip_edges(valid, bounds, src_window)
+        obstacles.extend(to_crs_many(land_beyond, info_crs, local_crs))
+        walls.extend(to_crs_many(walls_beyond, info_crs, local_crs))
         for part in shapely.get_parts(shapely.get_parts(to_crs_many(valid, info_crs, local_crs))):
             kind = part.geom_type
             if kind == "Polygon":
@@ -330,6 +334,92 @@ def read_vector_chart(
         lines_enclose_land=n_line > 0,
         description=", ".join(desc) if desc else "no features near the search area",
     )
+
+
+def beyond_clip_edges(
+    geoms: Sequence[BaseGeometry], bounds: BBox, window: BBox
+) -> tuple[list[BaseGeometry], list[BaseGeometry]]:
+    """Land and coastlines carried on past the edges of a clipped chart.
+
+    A coastline extract clipped to a box (as GSHHG extracts are) ends in
+    straight edges on the box. Past the box there is no data, and read as
+    water it would open a channel round the land through the grid's margin.
+    So where a polygon's boundary runs along a side of the data's bounding
+    box, the land is extended outwards to the window; open lines ending on
+    a side are extended straight out to the window.
+
+    Parameters
+    ----------
+    geoms
+        The layer's geometries, in the layer's CRS.
+    bounds
+        The layer's data bounds, same CRS.
+    window
+        The area to be filled, same CRS.
+
+    Returns
+    -------
+    land, walls
+        Extra polygons and lines, in the layer's CRS.
+    """
+    minx, miny, maxx, maxy = bounds
+    wminx, wminy, wmaxx, wmaxy = window
+    scale = max(abs(minx), abs(miny), abs(maxx), abs(maxy), 1.0)
+    tol = 1e-9 * scale
+    sides = {
+        "W": (LineString([(minx, miny), (minx, maxy)]), wminx < minx - tol),
+        "E": (LineString([(maxx, miny), (maxx, maxy)]), wmaxx > maxx + tol),
+        "S": (LineString([(minx, miny), (maxx, miny)]), wminy < miny - tol),
+        "N": (LineString([(minx, maxy), (maxx, maxy)]), wmaxy > maxy + tol),
+    }
+    land: list[BaseGeometry] = []
+    walls: list[BaseGeometry] = []
+    for g in geoms:
+        for part in shapely.get_parts(g):
+            if part.geom_type == "Polygon":
+                touched = set()
+                for key, (side, open_) in sides.items():
+                    if not open_:
+                        continue
+                    inter = part.boundary.intersection(side)
+                    for seg in shapely.get_parts(inter):
+                        if seg.geom_type != "LineString" or seg.length <= tol:
+                            continue
+                        touched.add(key)
+                        (x0, y0), (x1, y1) = seg.coords[0], seg.coords[-1]
+                        lo_y, hi_y = sorted((y0, y1))
+                        lo_x, hi_x = sorted((x0, x1))
+                        land.append(
+                            {
+                                "W": box(wminx, lo_y, minx, hi_y),
+                                "E": box(maxx, lo_y, wmaxx, hi_y),
+                                "S": box(lo_x, wminy, hi_x, miny),
+                                "N": box(lo_x, maxy, hi_x, wmaxy),
+                            }[key]
+                        )
+                corners = {
+                    ("W", "S"): (box(wminx, wminy, minx, miny), (minx, miny)),
+                    ("W", "N"): (box(wminx, maxy, minx, wmaxy), (minx, maxy)),
+                    ("E", "S"): (box(maxx, wminy, wmaxx, miny), (maxx, miny)),
+                    ("E", "N"): (box(maxx, maxy, wmaxx, wmaxy), (maxx, maxy)),
+                }
+                for (a, b), (corner_box, pt) in corners.items():
+                    if a in touched and b in touched and part.buffer(tol * 10).contains(shapely.Point(pt)):
+                        land.append(corner_box)
+            elif part.geom_type == "LineString":
+                coords = np.asarray(part.coords)
+                if len(coords) >= 4 and np.allclose(coords[0], coords[-1]):
+                    continue
+                for x, y in (coords[0], coords[-1]):
+                    if abs(x - minx) <= tol and sides["W"][1]:
+                        walls.append(LineString([(x, y), (wminx, y)]))
+                    elif abs(x - maxx) <= tol and sides["E"][1]:
+                        walls.append(LineString([(x, y), (wmaxx, y)]))
+                    elif abs(y - miny) <= tol and sides["S"][1]:
+                        walls.append(LineString([(x, y), (x, wminy)]))
+                    elif abs(y - maxy) <= tol and sides["N"][1]:
+                        walls.append(LineString([(x, y), (x, wmaxy)]))
+    return land, walls
 
 
 def read_layer_crs(path: str, layer: str | int | None) -> CRS | None:

@@ -30,15 +30,22 @@ class SweepParams:
     grid_north_deg
         Bearing of true north on the local grid, degrees (the meridian
         convergence at the area): a true course C is grid bearing C + this.
+    bridge_factor
+        A charted obstacle across a lane stays in the lane (the vehicle goes
+        round it) when going round it on the chart costs at most this many
+        times the crossing plus two spacings; otherwise the lane is split
+        there and its parts are sailed as separate lanes.
     """
 
     spacing_m: float
     angle_deg: float | None = None
     start: XY | None = None
     grid_north_deg: float = 0.0
+    bridge_factor: float = 3.0
 
     def __post_init__(self) -> None:
         require_positive(self.spacing_m, "--spacing")
+        require_positive(self.bridge_factor, "bridge factor")
         if self.angle_deg is not None and not math.isfinite(self.angle_deg):
             raise ParameterError(f"--angle must be a finite number of degrees, not {self.angle_deg}")
 
@@ -50,7 +57,11 @@ class Lane:
     Attributes
     ----------
     number
-        1-based number in sailing order (skipped lanes keep their number).
+        1-based number in sailing order; skipped lanes come after the
+        sailed ones, in order across the pattern.
+    line
+        1-based number of the lane's line across the pattern (a line split
+        by land gives several lanes).
     offset_m
         Distance of the lane's line from the first side of the pattern,
         metres, across the tracks.
@@ -58,12 +69,13 @@ class Lane:
         Ends in sailing direction, metres, after trimming to navigable water
         (``None`` when skipped).
     clipped_start, clipped_end
-        Ends of the lane clipped to the search area, before trimming.
+        Ends of the lane's line clipped to the search area, before trimming.
     skipped
         Why the lane is not sailed, or ``None``.
     """
 
     number: int
+    line: int
     offset_m: float
     start: XY | None
     end: XY | None
@@ -96,7 +108,7 @@ class SweepPlan:
     Attributes
     ----------
     lanes
-        Every lane in sailing order, skipped ones included.
+        Every lane in sailing order, skipped ones last.
     legs
         The legs to sail: lanes that are not skipped, joined by transits.
     bearing_deg
@@ -107,6 +119,9 @@ class SweepPlan:
         Track spacing S, metres.
     csp
         Commence search point, metres.
+    bridged, split
+        Charted obstacles across lanes kept in the lane (gone round) and
+        those where the lane was split.
     """
 
     lanes: tuple[Lane, ...]
@@ -115,6 +130,8 @@ class SweepPlan:
     grid_bearing_deg: float
     spacing_m: float
     csp: XY | None
+    bridged: int = 0
+    split: int = 0
 
     @property
     def sailed_lanes(self) -> tuple[Lane, ...]:

@@ -15,12 +15,15 @@ north unless named *true*.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 import shapely
 from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
+from usvplan.avoid.base import FollowGrid, MLine, first_block, follow
 from usvplan.errors import PlanningError
 from usvplan.sweep.base import XY, Lane, Leg, SweepParams, SweepPlan
 from usvplan.world import GridWorld
@@ -83,6 +86,20 @@ def lane_offsets(width_m: float, spacing_m: float) -> list[float]:
     return out
 
 
+@dataclass
+class _Piece:
+    """A stretch of one lane line in navigable water, along the base direction."""
+
+    line: int
+    offset: float
+    t0: float
+    t1: float
+    clipped: tuple[XY, XY]
+
+    def point(self, t: float, ux: float, uy: float, nx: float, ny: float, s: float) -> XY:
+        return (s * nx + t * ux, s * ny + t * uy)
+
+
 def parallel_track(area: BaseGeometry, world: GridWorld, params: SweepParams) -> SweepPlan:
     """Lay a parallel track search over ``area`` on the grid world.
 
@@ -94,6 +111,19 @@ def parallel_track(area: BaseGeometry, world: GridWorld, params: SweepParams) ->
         The grid world; lanes are trimmed to its navigable water.
     params
         Spacing, direction (degrees true), launch position.
+
+    Notes
+    -----
+    Each lane line is clipped to the area and cut into stretches of
+    navigable water. Where a charted obstacle lies across the line between
+    two stretches, the follower of :mod:`usvplan.avoid` is run on the chart
+    to price going round it: when that costs at most ``bridge_factor`` times
+    the crossing plus two spacings (an island, a headland) the stretches stay
+    one lane, and the vehicle will meet the obstacle and go round it; else
+    (a peninsula with a long coast) the lane is split there. The lanes are
+    then ordered boustrophedon region by region: from each lane to the
+    nearest unsailed lane on the next line that overlaps it, and when a
+    region is done, to the nearest unsailed lane anywhere.
     """
     if params.angle_deg is None:
         grid_bearing = min_width_bearing(area, params.spacing_m)
@@ -109,47 +139,66 @@ def parallel_track(area: BaseGeometry, world: GridWorld, params: SweepParams) ->
     s_min, s_max = float(across.min()), float(across.max())
     t_lo, t_hi = float(along.min()) - 1.0, float(along.max()) + 1.0
     offsets = lane_offsets(s_max - s_min, params.spacing_m)
+    nav_grid = FollowGrid(world.spec, world.navigable, edge_band_m=world.safety_m)
 
-    raw: list[tuple[float, XY, XY, XY | None, XY | None, str | None]] = []
-    for off in offsets:
+    pieces: list[_Piece] = []
+    skipped: list[tuple[int, float, XY, XY, str]] = []
+    bridged = split = 0
+    for line_no, off in enumerate(offsets, start=1):
         s = s_min + off
         line = LineString([(s * nx + t_lo * ux, s * ny + t_lo * uy), (s * nx + t_hi * ux, s * ny + t_hi * uy)])
-        pieces = line.intersection(area)
-        coords = shapely.get_coordinates(pieces)
+        coords = shapely.get_coordinates(line.intersection(area))
         if len(coords) < 2:
             continue
         t = coords[:, 0] * ux + coords[:, 1] * uy
-        a = (s * nx + float(t.min()) * ux, s * ny + float(t.min()) * uy)
-        b = (s * nx + float(t.max()) * ux, s * ny + float(t.max()) * uy)
-        start, end, reason = _trim(world, a, b)
-        raw.append((off, a, b, start, end, reason))
-    if not raw:
-        raise PlanningError("no lane of the pattern meets the search area")
+        ta, tb = float(t.min()), float(t.max())
+        a = (s * nx + ta * ux, s * ny + ta * uy)
+        b = (s * nx + tb * ux, s * ny + tb * uy)
+        runs, reason = _runs(world, a, b, ta, tb)
+        if not runs:
+            skipped.append((line_no, off, a, b, reason or "no navigable water"))
+            continue
+        merged = [runs[0]]
+        for r in runs[1:]:
+            prev = merged[-1]
+            p_end = (s * nx + prev[1] * ux, s * ny + prev[1] * uy)
+            q_start = (s * nx + r[0] * ux, s * ny + r[0] * uy)
+            if _worth_going_round(nav_grid, p_end, q_start, params):
+                merged[-1] = (prev[0], r[1])
+                bridged += 1
+            else:
+                merged.append(r)
+                split += 1
+        for t0, t1 in merged:
+            if t1 - t0 >= world.spec.resolution:
+                pieces.append(_Piece(line_no, off, t0, t1, (a, b)))
+    if not pieces:
+        if not skipped:
+            raise PlanningError("no lane of the pattern meets the search area")
+        raise PlanningError(f"no lane of the pattern has navigable water (lane 1: {skipped[0][4]})")
 
-    order, forward_first = _choose_csp(raw, params.start)
+    order = _order(pieces, params.start, ux, uy, nx, ny, s_min, lambda p, q: _linked(nav_grid, p, q, params))
     lanes: list[Lane] = []
     legs: list[Leg] = []
-    forward = forward_first
     previous_end: XY | None = None
-    for number, k in enumerate(order, start=1):
-        off, a, b, start, end, reason = raw[k]
-        if not forward:
-            a, b = b, a
-            start, end = end, start
-        lanes.append(
-            Lane(number=number, offset_m=off, start=start, end=end, clipped_start=a, clipped_end=b, skipped=reason)
-        )
-        if reason is not None or start is None or end is None:
-            continue
+    for number, (k, forward) in enumerate(order, start=1):
+        pc = pieces[k]
+        s = s_min + pc.offset
+        start = pc.point(pc.t0 if forward else pc.t1, ux, uy, nx, ny, s)
+        end = pc.point(pc.t1 if forward else pc.t0, ux, uy, nx, ny, s)
+        ca, cb = pc.clipped if forward else pc.clipped[::-1]
+        lanes.append(Lane(number=number, line=pc.line, offset_m=pc.offset, start=start, end=end, clipped_start=ca, clipped_end=cb))
         if previous_end is not None:
             legs.append(Leg(kind="transit", start=previous_end, end=start))
         legs.append(Leg(kind="lane", start=start, end=end, lane=number))
         previous_end = end
-        forward = not forward
-    csp = next((lane.start for lane in lanes if lane.skipped is None), None)
+    for j, (line_no, off, a, b, reason) in enumerate(skipped, start=len(lanes) + 1):
+        lanes.append(Lane(number=j, line=line_no, offset_m=off, start=None, end=None, clipped_start=a, clipped_end=b, skipped=reason))
+    csp = lanes[0].start
     if params.start is not None and csp is not None:
         legs.insert(0, Leg(kind="transit", start=params.start, end=csp))
-    first_dir = base_bearing if forward_first else (base_bearing + 180.0) % 360.0
+    first_forward = order[0][1]
+    first_dir = base_bearing if first_forward else (base_bearing + 180.0) % 360.0
     return SweepPlan(
         lanes=tuple(lanes),
         legs=tuple(legs),
@@ -157,11 +206,13 @@ def parallel_track(area: BaseGeometry, world: GridWorld, params: SweepParams) ->
         grid_bearing_deg=first_dir,
         spacing_m=params.spacing_m,
         csp=csp,
+        bridged=bridged,
+        split=split,
     )
 
 
-def _trim(world: GridWorld, a: XY, b: XY) -> tuple[XY | None, XY | None, str | None]:
-    """Trim ``a -> b`` to its first and last navigable points (half-cell samples)."""
+def _runs(world: GridWorld, a: XY, b: XY, ta: float, tb: float) -> tuple[list[tuple[float, float]], str | None]:
+    """Stretches ``(t0, t1)`` of ``a -> b`` in navigable water (half-cell samples), or why none."""
     spec = world.spec
     length = math.dist(a, b)
     n = max(2, int(math.ceil(length / (spec.resolution / 2.0))) + 1)
@@ -174,39 +225,119 @@ def _trim(world: GridWorld, a: XY, b: XY) -> tuple[XY | None, XY | None, str | N
     nav = world.navigable[r, c] & on
     if not nav.any():
         if not (world.free[r, c] & on).any():
-            return None, None, "on land or obstacles"
+            return [], "on land or obstacles"
         if not (world.sea[r, c] & on).any():
-            return None, None, "unreachable: its water is cut off from the search area's sea"
-        return None, None, "no water beyond the safety distance"
-    i0 = int(np.argmax(nav))
-    i1 = int(n - 1 - np.argmax(nav[::-1]))
-    start = (float(x[i0]), float(y[i0]))
-    end = (float(x[i1]), float(y[i1]))
-    if math.dist(start, end) < spec.resolution:
-        return None, None, "shorter than a cell in navigable water"
-    return start, end, None
+            return [], "unreachable: its water is cut off from the search area's sea"
+        return [], "no water beyond the safety distance"
+    tt = ta + f * (tb - ta)
+    edges = np.diff(np.concatenate([[0], nav.astype(np.int8), [0]]))
+    starts = np.flatnonzero(edges == 1)
+    stops = np.flatnonzero(edges == -1) - 1
+    return [(float(tt[i]), float(tt[j])) for i, j in zip(starts, stops)], None
 
 
-def _choose_csp(
-    raw: list[tuple[float, XY, XY, XY | None, XY | None, str | None]], start: XY | None
-) -> tuple[list[int], bool]:
-    """Lane order and the first lane's direction: the CSP nearest ``start``.
+def _linked(grid: FollowGrid, p: XY, q: XY, params: SweepParams) -> bool:
+    """Whether ``q`` is a short way from ``p`` through navigable water (straight, or round a little land)."""
+    if not grid.free_at(*p) or not grid.free_at(*q):
+        return False
+    return _worth_going_round(grid, p, q, params)
 
-    Without a launch position the pattern begins at the first lane (the
-    left-most, looking along the lanes) at its rear end.
+
+def _worth_going_round(grid: FollowGrid, p: XY, q: XY, params: SweepParams) -> bool:
+    """Whether going round the charted obstacle between ``p`` and ``q`` costs little.
+
+    Prices the way round with the wall follower on the chart's navigable
+    water, each hand in turn, and compares the cheaper with
+    ``bridge_factor`` times the crossing plus two spacings.
     """
-    idx = list(range(len(raw)))
-    sailed = [k for k in idx if raw[k][5] is None]
-    if start is None or not sailed:
-        return idx, True
-    best: tuple[float, int] | None = None
-    choice = (idx, True)
-    for option, (order, forward) in enumerate(((idx, True), (idx, False), (idx[::-1], True), (idx[::-1], False))):
-        first = next(k for k in order if raw[k][5] is None)
-        csp = raw[first][3] if forward else raw[first][4]
-        assert csp is not None
-        d = math.dist(csp, start)
-        if best is None or (d, option) < best:
-            best = (d, option)
-            choice = (order, forward)
-    return choice
+    gap = math.dist(p, q)
+    limit = params.bridge_factor * gap + 2.0 * params.spacing_m
+    mline = MLine(p, q)
+    try:
+        hit = first_block(grid, mline, p, -1)
+    except ValueError:
+        return False
+    if hit is None:
+        return True
+    res = grid.spec.resolution
+    budget = int(2.0 * limit / res) + 16
+    for hand in ("right", "left"):
+        tr = follow(grid, hit, hand, budget)
+        if tr.outcome == "left" and (len(tr.cells) - 1) * res <= limit:
+            return True
+    return False
+
+
+def _order(
+    pieces: list[_Piece],
+    start: XY | None,
+    ux: float,
+    uy: float,
+    nx: float,
+    ny: float,
+    s_min: float,
+    linked: Callable[[XY, XY], bool],
+) -> list[tuple[int, bool]]:
+    """Sailing order of the lanes and each one's direction (True: along +u).
+
+    Boustrophedon within a region, greedy between regions (see
+    :func:`parallel_track`). Two lanes are neighbours when they are on
+    adjacent lines, overlap along the lines, and ``linked`` says the way
+    from one's end to the other's is short (no long coast between them).
+    Between regions the next lane is the nearest one so linked, among the
+    16 nearest; failing that, the nearest. Without a launch position the
+    pattern begins at the left-most line's first lane, at its rear end.
+    """
+
+    def ends(k: int) -> tuple[XY, XY]:
+        pc = pieces[k]
+        s = s_min + pc.offset
+        return pc.point(pc.t0, ux, uy, nx, ny, s), pc.point(pc.t1, ux, uy, nx, ny, s)
+
+    by_line: dict[int, list[int]] = {}
+    for k, pc in enumerate(pieces):
+        by_line.setdefault(pc.line, []).append(k)
+    unvisited = set(range(len(pieces)))
+    if start is None:
+        first = min(unvisited, key=lambda k: (pieces[k].line, pieces[k].t0))
+        pos = ends(first)[0]
+    else:
+        first = min(unvisited, key=lambda k: (min(math.dist(start, e) for e in ends(k)), k))
+        pos = start
+    order: list[tuple[int, bool]] = []
+    k = first
+    delta = 1
+    while True:
+        e0, e1 = ends(k)
+        forward = math.dist(pos, e0) <= math.dist(pos, e1)
+        order.append((k, forward))
+        unvisited.discard(k)
+        pos = e1 if forward else e0
+        if not unvisited:
+            return order
+        nxt = None
+        for step in (delta, -delta):
+            cand = sorted(
+                (
+                    j
+                    for j in by_line.get(pieces[k].line + step, [])
+                    if j in unvisited and pieces[j].t0 <= pieces[k].t1 and pieces[j].t1 >= pieces[k].t0
+                ),
+                key=lambda j: (min(math.dist(pos, e) for e in ends(j)), j),
+            )
+            for j in cand:
+                if linked(pos, min(ends(j), key=lambda e: math.dist(pos, e))):
+                    nxt = j
+                    delta = step
+                    break
+            if nxt is not None:
+                break
+        if nxt is None:
+            nearest = sorted(unvisited, key=lambda j: (min(math.dist(pos, e) for e in ends(j)), j))
+            nxt = next(
+                (j for j in nearest[:16] if linked(pos, min(ends(j), key=lambda e: math.dist(pos, e)))),
+                nearest[0],
+            )
+            line = pieces[nxt].line
+            delta = 1 if any(j in unvisited and j != nxt for j in by_line.get(line + 1, [])) else -1
+        k = nxt
