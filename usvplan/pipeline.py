@@ -28,7 +28,7 @@ import shapely
 from shapely.geometry import GeometryCollection, LineString
 from shapely.geometry.base import BaseGeometry
 
-from usvplan.avoid import make_avoider
+from usvplan.avoid import AvoidContext, make_avoider
 from usvplan.avoid.base import FollowGrid
 from usvplan.metrics import (
     Clearance,
@@ -195,11 +195,18 @@ def plan_mission(world: GridWorld, area: BaseGeometry, params: MissionParams, un
     timings["sweep"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    avoider = make_avoider(params.planner)
     obstacle, safe, near, unknown_set = true_world(world, unknown, params.sensor.range_m)
+    sensor = RangeSensor(world.spec, obstacle, params.sensor, near=near)
+    ctx = AvoidContext(
+        sensor=sensor,
+        spacing_m=params.sweep.spacing_m,
+        safety_m=world.safety_m,
+        turn_radius_m=params.vehicle.turn_radius_m,
+        patience=params.sweep.bridge_factor,
+    )
+    avoider = make_avoider(params.planner, ctx)
     follow_mask = ~obstacle if avoider.clearance == "contact" else safe
     grid = FollowGrid(world.spec, follow_mask, edge_band_m=world.safety_m)
-    sensor = RangeSensor(world.spec, obstacle, params.sensor, near=near)
     sw = make_sim_world(grid, sensor, world.area_mask)
     timings["true_world"] = time.perf_counter() - t
 

@@ -1,25 +1,42 @@
-"""Obstacle avoiders, one module each, behind the :class:`~usvplan.avoid.base.Avoider` protocol.
+"""Obstacle avoiders, behind the :class:`~usvplan.avoid.base.Avoider` protocol.
 
-* :mod:`usvplan.avoid.bug2`: the classic Bug2 of Lumelsky and Stepanov (the
-  paper's section 2.2.2): a point vehicle, wall following on contact, always
-  turning the same way, leaving where it meets the M-line again closer to
-  the goal.
+* ``bug2`` (:mod:`usvplan.avoid.bug2`): the classic Bug2 of Lumelsky and
+  Stepanov (the paper's section 2.2.2): a point vehicle, wall following on
+  contact, always turning the same way, leaving where it meets the M-line
+  again closer to the goal.
+* ``traditional``, ``expanded``, ``improved`` (:mod:`usvplan.avoid.multimode`):
+  the paper's comparison (tables 3 and 5): the same multi-mode decision
+  sailed on contact, beyond the safety distance, and beyond it forward-only
+  within the turn rate (with Bezier smoothing by the pipeline).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from usvplan.avoid.base import Avoider
 from usvplan.avoid.bug2 import Bug2
+from usvplan.avoid.multimode import AvoidContext, MultiMode
 from usvplan.errors import ParameterError
 
-PLANNERS: dict[str, type] = {"bug2": Bug2}
+PLANNERS: dict[str, Callable[[AvoidContext], Avoider]] = {
+    "bug2": lambda ctx: Bug2(),
+    "traditional": lambda ctx: MultiMode("traditional", "contact", ctx),
+    "expanded": lambda ctx: MultiMode("expanded", "safe", ctx),
+    "improved": lambda ctx: MultiMode("improved", "safe", ctx, forward=True),
+}
+
+#: Planners whose route the pipeline smooths with Bezier curves.
+SMOOTHED = frozenset({"improved"})
 
 
-def make_avoider(name: str) -> Avoider:
+def make_avoider(name: str, ctx: AvoidContext) -> Avoider:
     """The avoider called ``name`` (``--planner``)."""
     try:
-        cls = PLANNERS[name]
+        factory = PLANNERS[name]
     except KeyError:
         raise ParameterError(f"--planner must be one of {', '.join(sorted(PLANNERS))}, not {name!r}") from None
-    avoider: Avoider = cls()
-    return avoider
+    return factory(ctx)
+
+
+__all__ = ["PLANNERS", "SMOOTHED", "AvoidContext", "Avoider", "make_avoider"]

@@ -281,25 +281,47 @@ class Trace:
     steps: int
 
 
-def follow_turning_back(grid: FollowGrid, hit: Hit, hand: Hand, budget: int) -> tuple[list[int], Trace, Hand]:
-    """Bug2 following with the edge rule: meeting the grid's edge, go back and round the other way.
+def follow_turning_back(
+    grid: FollowGrid, hit: Hit, hand: Hand, budget: int, patience: int | None = None
+) -> tuple[list[int], Trace, Hand]:
+    """Following with turning back: from the grid's edge always, from a long border with ``patience``.
 
-    Returns the cells sailed (the way out to the edge and back, if any, then
-    the final run), that final run's trace, and the hand it used. When both
+    The grid's edge is a wall, not an obstacle to go round: a follower that
+    meets it goes back to the hit point and round the other way. With
+    ``patience`` (follower steps), a follower that has gone that far without
+    rejoining the M-line also goes back and tries the other way, and the
+    allowance doubles each time both ways have been tried, so the vehicle
+    wastes at most a few allowances before it goes the short way. When both
     ways meet the edge, the first way is followed along the edge itself.
+
+    Returns the cells sailed (every way out and back, then the final run),
+    that final run's trace, and the hand it used.
     """
-    first = follow(grid, hit, hand, budget)
-    if first.outcome != "edge":
-        return first.cells, first, hand
-    other: Hand = "left" if hand == "right" else "right"
-    back = first.cells[::-1]
-    second = follow(grid, hit, other, max(budget - first.steps, 0))
-    if second.outcome != "edge":
-        return first.cells + back[1:] + second.cells[1:], second, other
-    back2 = second.cells[::-1]
-    third = follow(grid, hit, hand, budget, stop_at_edge=False)
-    cells = first.cells + back[1:] + second.cells[1:] + back2[1:] + third.cells[1:]
-    return cells, third, hand
+    hands: list[Hand] = [hand, "left" if hand == "right" else "right"]
+    dead: set[str] = set()
+    cells = [hit.cell]
+    limit = budget if patience is None else max(patience, 1)
+    spent = 0
+    tries = 0
+    while True:
+        live = [h for h in hands if h not in dead]
+        remaining = max(budget - spent, 1)
+        if not live:
+            tr = follow(grid, hit, hand, remaining, stop_at_edge=False)
+            return cells + tr.cells[1:], tr, hand
+        h = live[tries % len(live)]
+        allow = min(limit, remaining)
+        tr = follow(grid, hit, h, allow)
+        if tr.outcome == "edge":
+            dead.add(h)
+        elif not (tr.outcome == "budget" and allow < remaining):
+            return cells + tr.cells[1:], tr, h
+        # Out along the border and back to the hit point.
+        cells += tr.cells[1:] + tr.cells[::-1][1:]
+        spent += 2 * tr.steps
+        tries += 1
+        if tries % max(len(live), 1) == 0:
+            limit *= 2
 
 
 def first_block(grid: FollowGrid, mline: MLine, start: XY, leg: int) -> Hit | None:

@@ -1,0 +1,344 @@
+"""The multi-mode bypass decision (the paper's section 3.2.2, figure 9) and its three ways of sailing.
+
+At a hit point the sensor measures L_r and L_l, how far the visible border of
+the obstacle met reaches to starboard and to port of the track (along the
+hull's Y axis), and compares them with D/2, half the track spacing:
+
+* mode 1, L_r > L_l and L_r > D/2: the obstacle reaches far to starboard;
+  go round it to port (turn left, obstacle on the right) and leave on
+  meeting the M-line again;
+* mode 2, L_l > L_r and L_l > D/2: the mirror image, round to starboard;
+* mode 3, both below D/2: a small obstacle; go right round it back to the
+  hit point, noting the border length before and after the M-line crossing
+  on its far side, then sail the shorter way to that crossing and leave, so
+  that the water behind the obstacle is searched too.
+
+Choices where the paper is silent (``docs/design.md``):
+
+* L is the lateral extent, ``|hull y|``, of the ray hits that land on the
+  obstacle met (the 8-connected true obstacle the ray nearest the bow hits),
+  not the arc length of the border;
+* a side whose visible border reaches the sensor's range at a bearing 45
+  degrees or more off the bow runs out of range sideways: its length is
+  unknown and counts as infinite (longer than D/2). A border running out of
+  range ahead, within 45 degrees of the bow, does not: the obstacle is long,
+  not wide;
+* ties (L_r == L_l, both at least D/2, infinite ones included) go to mode 1,
+  the paper's first case;
+* mode 3 first goes round to port, like mode 1; when the loop cannot be
+  closed (the follower meets the grid's edge or its budget) mode 3 falls
+  back to mode 1.
+
+The three planners of the paper's comparison (tables 3 and 5) share the
+decision and differ in how they sail it: ``traditional`` follows the border
+on contact, astern and turning on the spot allowed; ``expanded`` follows it
+beyond the safety distance; ``improved`` also sails only forward, within its
+turn rate (:func:`forward_only`), and is smoothed by the pipeline.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from scipy import ndimage
+
+from usvplan.avoid.base import (
+    XY,
+    Bypass,
+    FollowGrid,
+    Hand,
+    Hit,
+    follow,
+    follow_turning_back,
+    path_length,
+)
+from usvplan.gridline import segment_cells, segment_clear_cells
+from usvplan.sensor import RangeSensor
+
+_EIGHT = ndimage.generate_binary_structure(2, 2)
+
+#: Bearing off the bow beyond which a border reaching the range limit runs out of range sideways.
+SIDEWAYS_DEG = 45.0
+
+
+@dataclass(frozen=True)
+class BorderLengths:
+    """What the sensor saw of the obstacle met.
+
+    Attributes
+    ----------
+    l_r, l_l
+        Lateral extent of its visible border to starboard and to port,
+        metres (``inf`` when the border runs out of range sideways).
+    hits
+        Rays that landed on it.
+    """
+
+    l_r: float
+    l_l: float
+    hits: int
+
+
+def measure_borders(sensor: RangeSensor, at: XY, bearing_deg: float) -> BorderLengths:
+    """Scan from ``at`` heading ``bearing_deg`` and measure L_r and L_l of the obstacle ahead."""
+    scan = sensor.scan(at[0], at[1], bearing_deg)
+    hit = scan.hit
+    if not hit.any():
+        return BorderLengths(0.0, 0.0, 0)
+    theta = np.angle(np.exp(1j * scan.theta1))  # (-pi, pi]
+    ahead = hit & (np.abs(theta) <= math.radians(SIDEWAYS_DEG))
+    pick = np.flatnonzero(ahead) if ahead.any() else np.flatnonzero(hit)
+    first = int(pick[np.argmin(np.abs(theta[pick]) if ahead.any() else scan.ranges[pick])])
+    spec = sensor.spec
+    r_m = sensor.params.range_m
+    pad = int(math.ceil(r_m / spec.resolution)) + 2
+    r0c, c0c = spec.rowcol(at[0], at[1])
+    r0, r1 = max(int(r0c) - pad, 0), min(int(r0c) + pad + 1, spec.rows)
+    c0, c1 = max(int(c0c) - pad, 0), min(int(c0c) + pad + 1, spec.cols)
+    labels, _ = ndimage.label(sensor.obstacle[r0:r1, c0:c1], structure=_EIGHT)
+    target_r, target_c = int(scan.rows[first]) - r0, int(scan.cols[first]) - c0
+    if not (0 <= target_r < labels.shape[0] and 0 <= target_c < labels.shape[1]) or labels[target_r, target_c] == 0:
+        # The ray left the grid: the grid's edge is what it met.
+        return BorderLengths(math.inf, math.inf, 1)
+    target = labels[target_r, target_c]
+    rows_ok = (scan.rows - r0 >= 0) & (scan.rows - r0 < labels.shape[0])
+    cols_ok = (scan.cols - c0 >= 0) & (scan.cols - c0 < labels.shape[1])
+    on = hit & rows_ok & cols_ok
+    on_target = np.zeros_like(hit)
+    idx = np.flatnonzero(on)
+    on_target[idx] = labels[scan.rows[idx] - r0, scan.cols[idx] - c0] == target
+    y = scan.hull_y
+    port = on_target & (y > 0)
+    stbd = on_target & (y < 0)
+    l_l = float(y[port].max()) if port.any() else 0.0
+    l_r = float((-y[stbd]).max()) if stbd.any() else 0.0
+    # Does the obstacle's visible border run out of range sideways?
+    far = on_target & (scan.ranges >= r_m - 1.5 * spec.resolution) & (np.abs(theta) >= math.radians(SIDEWAYS_DEG))
+    if (far & (y > 0)).any():
+        l_l = math.inf
+    if (far & (y < 0)).any():
+        l_r = math.inf
+    return BorderLengths(l_r=l_r, l_l=l_l, hits=int(on_target.sum()))
+
+
+def decide_mode(lengths: BorderLengths, spacing_m: float) -> Literal["1", "2", "3"]:
+    """The paper's mode from L_r, L_l and the track spacing D (ties go to mode 1)."""
+    half = spacing_m / 2.0
+    if lengths.l_r < half and lengths.l_l < half:
+        return "3"
+    if lengths.l_r >= lengths.l_l:
+        return "1"
+    return "2"
+
+
+@dataclass(frozen=True)
+class AvoidContext:
+    """What the avoiders need besides the hit and the grid.
+
+    Attributes
+    ----------
+    sensor
+        The range sensor on the true world.
+    spacing_m
+        Track spacing D, metres.
+    safety_m
+        Safety distance, metres.
+    turn_radius_m
+        The vehicle's smallest turning radius, metres.
+    patience
+        A bypass to one side that has sailed more than ``patience`` times the
+        obstacle's depth along the M-line, plus two spacings, without
+        rejoining it turns back and goes round the other side (the price the
+        global plan used to keep the obstacle in the lane).
+    """
+
+    sensor: RangeSensor
+    spacing_m: float
+    safety_m: float = 0.0
+    turn_radius_m: float = 0.0
+    patience: float = 3.0
+
+
+@dataclass
+class MultiMode:
+    """The paper's multi-mode Bug, one class for its three ways of sailing.
+
+    Attributes
+    ----------
+    name
+        ``traditional``, ``expanded`` or ``improved``.
+    clearance
+        ``"contact"`` for ``traditional``, ``"safe"`` otherwise.
+    ctx
+        Sensor, spacing and vehicle.
+    forward
+        Sail only forward within the turn rate (``improved``).
+    """
+
+    name: str
+    clearance: Literal["contact", "safe"]
+    ctx: AvoidContext
+    forward: bool = False
+    turn_rate_violations: int = field(default=0)
+
+    def bypass(self, hit: Hit, grid: FollowGrid, budget: int) -> Bypass:
+        """Decide the mode at the hit and go round accordingly."""
+        bearing = hit.mline.bearing_deg
+        lengths = measure_borders(self.ctx.sensor, hit.point, bearing)
+        mode = decide_mode(lengths, self.ctx.spacing_m)
+        notes: list[str] = []
+        cells: list[int]
+        leave: XY | None
+        hand: Hand
+        if mode == "3":
+            looped = _mode3(grid, hit, budget)
+            if looped is None:
+                notes.append("mode 3 could not close its loop round the obstacle: went round as mode 1")
+                mode = "1"
+            else:
+                cells, leave, hand = looped
+        if mode != "3":
+            hand = "right" if mode == "1" else "left"
+            limit = self.ctx.patience * obstacle_depth(grid, hit) + 2.0 * self.ctx.spacing_m
+            patience = int(2.0 * limit / grid.spec.resolution) + 16
+            cells, tr, hand = follow_turning_back(grid, hit, hand, budget, patience=patience)
+            leave = tr.leave_point
+            if len(cells) > len(tr.cells):
+                notes.append("turned back (grid edge or long border) and went round the other side")
+            outcome = tr.outcome
+        else:
+            outcome = "left"
+        path: list[XY] = [hit.point] + [grid.centre(i) for i in cells]
+        if leave is not None:
+            path.append(leave)
+        if self.forward and leave is not None:
+            path, violations = forward_only(path, grid, bearing, self.window_m(grid), self.ctx.turn_radius_m)
+            self.turn_rate_violations += violations
+            if violations:
+                notes.append(f"{violations} turn(s) beyond the turn rate where no forward way within it was clear")
+        return Bypass(
+            path=path,
+            leave=leave,
+            outcome=outcome,
+            mode=mode,
+            side="port" if hand == "right" else "starboard",
+            l_r_m=lengths.l_r,
+            l_l_m=lengths.l_l,
+            steps=len(cells),
+            notes=tuple(notes),
+        )
+
+    def window_m(self, grid: FollowGrid) -> float:
+        """How far ahead, straight, the improved vehicle looks for a forward way: its sensor sees it."""
+        res = grid.spec.resolution
+        return max(2.0 * self.ctx.safety_m, 2.0 * self.ctx.turn_radius_m, 3.0 * res)
+
+
+def obstacle_depth(grid: FollowGrid, hit: Hit) -> float:
+    """How far the M-line runs through blocked cells from the hit point, metres.
+
+    The distance from the hit point to the first free cell beyond the
+    obstacle on the M-line, or to the goal when the M-line never comes out.
+    """
+    s = grid.spec
+    sc = segment_cells(s, hit.point, hit.mline.b)
+    inside = s.contains_rc(sc.rows, sc.cols)
+    free = np.zeros(len(sc), dtype=bool)
+    idx = np.flatnonzero(inside)
+    free[idx] = grid.mask[sc.rows[idx], sc.cols[idx]]
+    blocked = np.flatnonzero(~free)
+    if not len(blocked):
+        return 0.0
+    after = np.flatnonzero(free[blocked[0] :])
+    seg_len = math.dist(hit.point, hit.mline.b)
+    if not len(after):
+        return seg_len
+    k = blocked[0] + int(after[0])
+    return float(sc.t0[k]) * seg_len
+
+
+def _mode3(grid: FollowGrid, hit: Hit, budget: int) -> tuple[list[int], XY, Hand] | None:
+    """Round the obstacle to port back to the hit, then the shorter way to the far-side crossing."""
+    tr = follow(grid, hit, "right", budget, stop_at_leave=False)
+    if not tr.closed or not tr.crossings or tr.cells[-1] != tr.cells[0]:
+        return None
+    k, _, x = max(tr.crossings, key=lambda c: (c[1], -c[0]))
+    pts = [grid.centre(i) for i in tr.cells]
+    before = path_length(pts[: k + 1]) + math.dist(pts[k], x)
+    total = path_length(pts)
+    after = total - before
+    if before <= after:
+        again = tr.cells[: k + 1]
+        hand: Hand = "right"
+    else:
+        again = tr.cells[k:][::-1]
+        hand = "left"
+    return tr.cells + again[1:], x, hand
+
+
+def forward_only(
+    path: list[XY], grid: FollowGrid, bearing_deg: float, window_m: float, turn_radius_m: float
+) -> tuple[list[XY], int]:
+    """The improved Bug's forward-only sailing of a wall-following path (figure 8b).
+
+    From each point the vehicle steers for the farthest point of the path
+    ahead (within ``window_m`` in a straight line and 4 windows along the
+    path) that it can reach straight over free cells, in its forward half
+    plane and within its turn rate (a turn of at most ``d / turn_radius``
+    radians over a leg of length ``d``). It never reverses or turns on the
+    spot. Where nothing ahead fits the turn rate it takes the farthest
+    forward way that is clear and counts a violation; where nothing forward
+    is clear at all, the next point of the path.
+
+    The result joins the same hit and leave points through points of the
+    same path, so it is never longer than the path (triangle inequality) and
+    every leg is on the grid's free cells.
+    """
+    if len(path) < 3:
+        return path, 0
+    s = grid.spec
+    cells, rows, cols, west, north, res = grid.cells, s.rows, s.cols, s.west, s.north, s.resolution
+    pts = path
+    n = len(pts) - 1
+    # Cumulative length along the path, to bound the look-ahead.
+    cum = [0.0]
+    for a, b in zip(pts[:-1], pts[1:]):
+        cum.append(cum[-1] + math.dist(a, b))
+    heading = math.radians(bearing_deg)
+    out = [pts[0]]
+    violations = 0
+    i = 0
+    along = 4.0 * window_m
+    while i < n:
+        best_rate = best_fwd = -1
+        px, py = pts[i]
+        j = i + 1
+        while j <= n and cum[j] - cum[i] <= along + res:
+            qx, qy = pts[j]
+            d = math.hypot(qx - px, qy - py)
+            if d <= window_m and d > 1e-9:
+                course = math.atan2(qx - px, qy - py)
+                turn = abs((course - heading + math.pi) % (2 * math.pi) - math.pi)
+                if turn <= math.pi / 2 + 1e-9 and segment_clear_cells(cells, rows, cols, west, north, res, (px, py), (qx, qy)):
+                    best_fwd = j
+                    limit = d / turn_radius_m if turn_radius_m > 0 else math.pi
+                    if turn <= limit + 1e-9:
+                        best_rate = j
+            j += 1
+        if best_rate > 0:
+            nxt = best_rate
+        elif best_fwd > 0:
+            nxt = best_fwd
+            violations += 1
+        else:
+            nxt = i + 1
+            violations += 1
+        qx, qy = pts[nxt]
+        if math.hypot(qx - px, qy - py) > 1e-9:
+            heading = math.atan2(qx - px, qy - py)
+        out.append(pts[nxt])
+        i = nxt
+    return out, violations
