@@ -278,3 +278,71 @@ def excursion(route: Points, area: BaseGeometry, resolution_m: float) -> Excursi
         if (~inside).any():
             far = max(far, float(shapely.distance(shapely.points(pts[~inside]), area).max()))
     return Excursion(length_m=length_out, max_distance_m=far)
+
+
+@dataclass(frozen=True)
+class Smoothness:
+    """The paper's smoothness figures (tables 4 and 6, equations 7 and 8), over the bypasses.
+
+    Attributes
+    ----------
+    point_angle_std_deg, point_angle_var_deg2
+        Population standard deviation and variance of the angles between
+        consecutive path points (the corner angle at each point, 180 for
+        straight on).
+    course_angle_std_deg, course_angle_var_deg2
+        The same of the course angles, measured from the Y axis (grid
+        north) in a window centred on each bypass's own M-line bearing (so
+        a bypass of a track heading north does not wrap at 0/360, and the
+        figures of bypasses of tracks heading different ways can be pooled:
+        what is measured is the spread of the heading about the track).
+    corner_angle_mean_deg, corner_angle_min_deg
+        Mean and smallest corner angle (figures 14 and 19).
+    points
+        Corner points counted.
+    """
+
+    point_angle_std_deg: float
+    point_angle_var_deg2: float
+    course_angle_std_deg: float
+    course_angle_var_deg2: float
+    corner_angle_mean_deg: float
+    corner_angle_min_deg: float
+    points: int
+
+
+def smoothness(polylines: list[Points], bearings_deg: list[float]) -> Smoothness:
+    """Smoothness of the bypass polylines (each including the joins with the track).
+
+    ``bearings_deg`` are the M-line bearings of the bypasses, for the course
+    angle window.
+    """
+    corners: list[npt.NDArray[np.float64]] = []
+    courses: list[npt.NDArray[np.float64]] = []
+    for p, beta in zip(polylines, bearings_deg):
+        p = as_points(p)
+        if len(p) < 2:
+            continue
+        c = courses_deg(p)
+        courses.append((c - beta + 180.0) % 360.0 - 180.0)
+        if len(p) >= 3:
+            corners.append(180.0 - course_changes_deg(p))
+    if not courses:
+        nan = float("nan")
+        return Smoothness(nan, nan, nan, nan, nan, nan, 0)
+    ca = np.concatenate(courses)
+    pa = np.concatenate(corners) if corners else np.array([180.0])
+    return Smoothness(
+        point_angle_std_deg=float(pa.std()),
+        point_angle_var_deg2=float(pa.var()),
+        course_angle_std_deg=float(ca.std()),
+        course_angle_var_deg2=float(ca.var()),
+        corner_angle_mean_deg=float(pa.mean()),
+        corner_angle_min_deg=float(pa.min()),
+        points=int(pa.size),
+    )
+
+
+def span_polylines(route: Points, spans: list[tuple[int, int]]) -> list[Points]:
+    """The route's bypasses with one route point either side (their joins with the track)."""
+    return [route[max(a - 1, 0) : min(b + 2, len(route))] for a, b in spans]

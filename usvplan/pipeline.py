@@ -28,7 +28,7 @@ import shapely
 from shapely.geometry import GeometryCollection, LineString
 from shapely.geometry.base import BaseGeometry
 
-from usvplan.avoid import AvoidContext, make_avoider
+from usvplan.avoid import SMOOTHED, AvoidContext, make_avoider
 from usvplan.avoid.base import FollowGrid
 from usvplan.metrics import (
     Clearance,
@@ -38,13 +38,17 @@ from usvplan.metrics import (
     clearance,
     excursion,
     length,
+    Smoothness,
     simplify_clear,
+    smoothness,
+    span_polylines,
     turns,
 )
 from usvplan.params import require_positive
 from usvplan.sensor import RangeSensor, SensorParams
 from usvplan.sim import SimResult, Vehicle, make_sim_world, simulate
-from usvplan.sweep import SweepParams, SweepPlan, parallel_track
+from usvplan.smooth import SmoothStats, smooth_spans
+from usvplan.sweep import Lane, Leg, SweepParams, SweepPlan, parallel_track
 from usvplan.world import GridWorld, ObstacleSet, edge_band
 
 
@@ -62,6 +66,11 @@ class MissionParams:
         Speed and turn rate.
     planner
         Avoider name (``--planner``).
+    smooth
+        Smooth the improved planner's bypasses with Bezier curves.
+    turn_radius_m
+        Turning radius the smoothing aims for and the report checks,
+        metres; ``None`` for the vehicle's (speed over turn rate).
     seed
         Seed for planners that draw random numbers (recorded in the report
         even when unused, so a run can be repeated exactly).
@@ -70,7 +79,9 @@ class MissionParams:
     sweep: SweepParams
     sensor: SensorParams = field(default_factory=SensorParams)
     vehicle: Vehicle = field(default_factory=Vehicle)
-    planner: str = "bug2"
+    planner: str = "improved"
+    smooth: bool = True
+    turn_radius_m: float | None = None
     seed: int = 0
 
 
@@ -94,6 +105,8 @@ class PathMetrics:
         Closest approach to a true obstacle.
     outside
         Excursions outside the search area.
+    smoothness
+        The paper's smoothness figures over the bypasses.
     """
 
     length_m: float
@@ -103,6 +116,7 @@ class PathMetrics:
     duration_s: float
     clearance: Clearance
     outside: Excursion
+    smoothness: Smoothness
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,13 +134,17 @@ class Mission:
     sim
         The simulated sailing.
     route
-        Turn points to sail, ``(n, 2)`` metres.
+        The route to sail, ``(n, 2)`` metres: smoothed when smoothing applies.
     track
         The simulated positions, thinned, ``(m, 2)`` metres.
-    bypass_routes
-        The route's points of each bypass, for reporting.
+    spans
+        ``(first, last)`` indices of each bypass in ``route``.
     metrics
         Figures of the route.
+    raw_route, raw_spans, raw_metrics
+        The same before smoothing (identical when there was none).
+    smoothing
+        What smoothing did, or ``None``.
     unknown
         Unknown obstacles, metres (empty when none).
     timings_s
@@ -139,8 +157,13 @@ class Mission:
     sim: SimResult
     route: Points
     track: Points
-    bypass_routes: list[Points]
+    spans: list[tuple[int, int]]
     metrics: PathMetrics
+    raw_route: Points
+    raw_spans: list[tuple[int, int]]
+    raw_metrics: PathMetrics
+    smoothing: SmoothStats | None
+    turn_radius_m: float
     unknown: BaseGeometry
     timings_s: dict[str, float]
 
@@ -174,7 +197,34 @@ def true_world(world: GridWorld, unknown: BaseGeometry | None, sensor_range_m: f
     return obstacle, safe, near, unknown_set
 
 
-def plan_mission(world: GridWorld, area: BaseGeometry, params: MissionParams, unknown: BaseGeometry | None = None) -> Mission:
+def sail_line(
+    world: GridWorld, start: tuple[float, float], end: tuple[float, float], params: MissionParams, unknown: BaseGeometry | None = None
+) -> Mission:
+    """Sail one M-line from ``start`` to ``end`` through the mission's stages (the paper's section 4.1 set-up).
+
+    The sweep is a single lane; everything else (true world, sensor,
+    avoider, route, smoothing, metrics) is as in :func:`plan_mission`.
+    """
+    lane = Lane(number=1, line=1, offset_m=0.0, start=start, end=end, clipped_start=start, clipped_end=end)
+    bearing = math.degrees(math.atan2(end[0] - start[0], end[1] - start[1])) % 360.0
+    plan = SweepPlan(
+        lanes=(lane,),
+        legs=(Leg(kind="lane", start=start, end=end, lane=1),),
+        bearing_deg=bearing,
+        grid_bearing_deg=bearing,
+        spacing_m=params.sweep.spacing_m,
+        csp=start,
+    )
+    return plan_mission(world, world.area, params, unknown, plan=plan)
+
+
+def plan_mission(
+    world: GridWorld,
+    area: BaseGeometry,
+    params: MissionParams,
+    unknown: BaseGeometry | None = None,
+    plan: SweepPlan | None = None,
+) -> Mission:
     """Plan the sweep, sail it in simulation and measure the route.
 
     Parameters
@@ -187,11 +237,14 @@ def plan_mission(world: GridWorld, area: BaseGeometry, params: MissionParams, un
         Mission parameters.
     unknown
         Obstacles on no chart, that only the sensor sees, metres.
+    plan
+        A pattern already laid, instead of the parallel track search.
     """
     require_positive(params.sweep.spacing_m, "--spacing")
     timings: dict[str, float] = {}
     t = time.perf_counter()
-    plan = parallel_track(area, world, params.sweep)
+    if plan is None:
+        plan = parallel_track(area, world, params.sweep)
     timings["sweep"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -215,21 +268,21 @@ def plan_mission(world: GridWorld, area: BaseGeometry, params: MissionParams, un
     timings["simulate"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    route, bypass_routes = _route(sim, grid)
+    raw_route, raw_spans = _route(sim, grid)
     track = _thin(as_points(sim.path), world.spec.resolution / 4.0)
     timings["route"] = time.perf_counter() - t
 
+    radius = params.turn_radius_m if params.turn_radius_m is not None else params.vehicle.turn_radius_m
+    t = time.perf_counter()
+    route, spans, stats = raw_route, raw_spans, None
+    if params.smooth and params.planner in SMOOTHED:
+        route, spans, stats = smooth_spans(raw_route, raw_spans, grid, radius)
+    timings["smooth"] = time.perf_counter() - t
+
     t = time.perf_counter()
     unknown_geom = unknown if unknown is not None else GeometryCollection()
-    metrics = PathMetrics(
-        length_m=length(route),
-        bypass_length_m=float(sum(length(b) for b in bypass_routes)),
-        hit_points=len(sim.bypasses),
-        turns=turns(route),
-        duration_s=length(route) / params.vehicle.speed_m_s,
-        clearance=clearance(route, world.obstacles, unknown_geom, world.spec),
-        outside=excursion(route, area, world.spec.resolution),
-    )
+    raw_metrics = _metrics(raw_route, raw_spans, sim, world, area, unknown_geom, params)
+    metrics = raw_metrics if stats is None else _metrics(route, spans, sim, world, area, unknown_geom, params)
     timings["metrics"] = time.perf_counter() - t
     return Mission(
         world=world,
@@ -238,15 +291,41 @@ def plan_mission(world: GridWorld, area: BaseGeometry, params: MissionParams, un
         sim=sim,
         route=route,
         track=track,
-        bypass_routes=bypass_routes,
+        spans=spans,
         metrics=metrics,
+        raw_route=raw_route,
+        raw_spans=raw_spans,
+        raw_metrics=raw_metrics,
+        smoothing=stats,
+        turn_radius_m=radius,
         unknown=unknown_geom,
         timings_s=timings,
     )
 
 
-def _route(sim: SimResult, grid: FollowGrid) -> tuple[Points, list[Points]]:
-    """Turn points of the simulated path, bypass by bypass.
+def _metrics(
+    route: Points,
+    spans: list[tuple[int, int]],
+    sim: SimResult,
+    world: GridWorld,
+    area: BaseGeometry,
+    unknown: BaseGeometry,
+    params: MissionParams,
+) -> PathMetrics:
+    return PathMetrics(
+        length_m=length(route),
+        bypass_length_m=float(sum(length(route[a : b + 1]) for a, b in spans)),
+        hit_points=len(sim.bypasses),
+        turns=turns(route),
+        duration_s=length(route) / params.vehicle.speed_m_s,
+        clearance=clearance(route, world.obstacles, unknown, world.spec),
+        outside=excursion(route, area, world.spec.resolution),
+        smoothness=smoothness(span_polylines(route, spans), [e.bypass_bearing_deg for e in sim.bypasses]),
+    )
+
+
+def _route(sim: SimResult, grid: FollowGrid) -> tuple[Points, list[tuple[int, int]]]:
+    """Turn points of the simulated path, and where each bypass is in them.
 
     Straight stretches between bypasses are already single segments; each
     bypass is simplified on its own (tolerance half a cell, no chord over a
@@ -256,30 +335,30 @@ def _route(sim: SimResult, grid: FollowGrid) -> tuple[Points, list[Points]]:
     path = np.asarray(sim.path, dtype=np.float64)
     spec = grid.spec
     pieces: list[Points] = []
-    bypasses: list[Points] = []
+    spans: list[tuple[int, int]] = []
+    count = 0
     cursor = 0
+
+    def add(piece: Points) -> None:
+        nonlocal count
+        if len(piece) and pieces and np.allclose(pieces[-1][-1], piece[0]):
+            piece = piece[1:]
+        if len(piece):
+            pieces.append(piece)
+            count += len(piece)
+
     for first, last in sim.bypass_spans:
         if first > cursor:
-            pieces.append(path[cursor:first])
+            add(path[cursor:first])
         b = simplify_clear(as_points(path[first : last + 1]), spec.resolution / 2.0, grid)
-        bypasses.append(b)
-        pieces.append(b)
+        start = count - 1 if pieces and np.allclose(pieces[-1][-1], b[0]) else count
+        add(b)
+        spans.append((start, count - 1))
         cursor = last + 1
     if cursor < len(path):
-        pieces.append(path[cursor:])
-    route = as_points(np.concatenate(pieces)) if pieces else path
-    return _merge_collinear(route), bypasses
-
-
-def _merge_collinear(points: Points) -> Points:
-    """Drop route points where the course does not change (within 1e-6 rad)."""
-    if len(points) < 3:
-        return points
-    d = np.diff(points, axis=0)
-    ang = np.arctan2(d[:, 1], d[:, 0])
-    change = np.abs((np.diff(ang) + math.pi) % (2 * math.pi) - math.pi)
-    keep = np.concatenate([[True], change > 1e-6, [True]])
-    return points[keep]
+        add(path[cursor:])
+    route = np.concatenate(pieces) if pieces else path
+    return route, spans
 
 
 def _thin(points: Points, tolerance: float) -> Points:

@@ -149,6 +149,7 @@ class BypassEvent:
     lane: int | None
     hit: XY
     bypass: Bypass
+    bypass_bearing_deg: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -331,7 +332,7 @@ def _sail(
         bp = avoider.bypass(hit, sw.grid, sw.budget_for(hit.blocked))
         path.extend(bp.path[1:])
         bypass_spans.append((first, len(path) - 1))
-        events.append(BypassEvent(leg=leg, lane=lane, hit=hit.point, bypass=bp))
+        events.append(BypassEvent(leg=leg, lane=lane, hit=hit.point, bypass=bp, bypass_bearing_deg=mline.bearing_deg))
         if bp.outcome != "left" or bp.leave is None:
             return {
                 "unreachable": "went right round the obstacle without finding the way on: the goal is cut off",

@@ -170,6 +170,8 @@ class Hit:
         Direction (0 E, 1 N, 2 W, 3 S) from ``cell`` to ``blocked``.
     leg
         Index of the leg being sailed.
+    t_from
+        Parameter on the M-line where this straight run began.
     """
 
     mline: MLine
@@ -179,6 +181,7 @@ class Hit:
     blocked: int
     direction: int
     leg: int
+    t_from: float = 0.0
 
 
 Outcome = Literal["left", "unreachable", "budget", "trapped", "edge"]
@@ -385,6 +388,7 @@ def first_block(grid: FollowGrid, mline: MLine, start: XY, leg: int) -> Hit | No
         blocked=grid.index(*b_rc),
         direction=direction,
         leg=leg,
+        t_from=mline.t(start),
     )
 
 

@@ -18,6 +18,10 @@ Choices where the paper is silent (``docs/design.md``):
 * L is the lateral extent, ``|hull y|``, of the ray hits that land on the
   obstacle met (the 8-connected true obstacle the ray nearest the bow hits),
   not the arc length of the border;
+* the view is the one the sensor had on the way in, half its range back
+  along the M-line from the hit point (no farther back than where the
+  straight run began), so every planner, on contact or not, decides on
+  the same view;
 * a side whose visible border reaches the sensor's range at a bearing 45
   degrees or more off the bow runs out of range sideways: its length is
   unknown and counts as infinite (longer than D/2). A border running out of
@@ -39,6 +43,7 @@ turn rate (:func:`forward_only`), and is smoothed by the pipeline.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -124,6 +129,20 @@ def measure_borders(sensor: RangeSensor, at: XY, bearing_deg: float) -> BorderLe
     return BorderLengths(l_r=l_r, l_l=l_l, hits=int(on_target.sum()))
 
 
+def observation_point(hit: Hit, range_m: float) -> XY:
+    """Where the decision's view is taken: half the sensor range back along the M-line from the hit.
+
+    The sensor has been looking ahead all the way in; at the hit point
+    itself a vehicle hugging a jagged border sees little of it. The view is
+    taken no farther back than where this straight run began.
+    """
+    length = hit.mline.length
+    if length <= 0:
+        return hit.point
+    t = max(hit.t - 0.5 * range_m / length, hit.t_from, 0.0)
+    return hit.mline.point(t) if t < hit.t else hit.point
+
+
 def decide_mode(lengths: BorderLengths, spacing_m: float) -> Literal["1", "2", "3"]:
     """The paper's mode from L_r, L_l and the track spacing D (ties go to mode 1)."""
     half = spacing_m / 2.0
@@ -187,14 +206,14 @@ class MultiMode:
     def bypass(self, hit: Hit, grid: FollowGrid, budget: int) -> Bypass:
         """Decide the mode at the hit and go round accordingly."""
         bearing = hit.mline.bearing_deg
-        lengths = measure_borders(self.ctx.sensor, hit.point, bearing)
+        lengths = measure_borders(self.ctx.sensor, observation_point(hit, self.ctx.sensor.params.range_m), bearing)
         mode = decide_mode(lengths, self.ctx.spacing_m)
         notes: list[str] = []
         cells: list[int]
         leave: XY | None
         hand: Hand
         if mode == "3":
-            looped = _mode3(grid, hit, budget)
+            looped = _mode3(grid, hit, budget, turn_back=not self.forward)
             if looped is None:
                 notes.append("mode 3 could not close its loop round the obstacle: went round as mode 1")
                 mode = "1"
@@ -260,8 +279,12 @@ def obstacle_depth(grid: FollowGrid, hit: Hit) -> float:
     return float(sc.t0[k]) * seg_len
 
 
-def _mode3(grid: FollowGrid, hit: Hit, budget: int) -> tuple[list[int], XY, Hand] | None:
-    """Round the obstacle to port back to the hit, then the shorter way to the far-side crossing."""
+def _mode3(grid: FollowGrid, hit: Hit, budget: int, turn_back: bool = True) -> tuple[list[int], XY, Hand] | None:
+    """Round the obstacle to port back to the hit, then the shorter way to the far-side crossing.
+
+    With ``turn_back`` False (a vehicle that may not go astern) the second
+    pass always goes on the same way round.
+    """
     tr = follow(grid, hit, "right", budget, stop_at_leave=False)
     if not tr.closed or not tr.crossings or tr.cells[-1] != tr.cells[0]:
         return None
@@ -270,7 +293,7 @@ def _mode3(grid: FollowGrid, hit: Hit, budget: int) -> tuple[list[int], XY, Hand
     before = path_length(pts[: k + 1]) + math.dist(pts[k], x)
     total = path_length(pts)
     after = total - before
-    if before <= after:
+    if before <= after or not turn_back:
         again = tr.cells[: k + 1]
         hand: Hand = "right"
     else:
@@ -284,49 +307,64 @@ def forward_only(
 ) -> tuple[list[XY], int]:
     """The improved Bug's forward-only sailing of a wall-following path (figure 8b).
 
-    From each point the vehicle steers for the farthest point of the path
-    ahead (within ``window_m`` in a straight line and 4 windows along the
+    From where it is, the vehicle steers for the farthest point of the path
+    ahead (within ``window_m`` in a straight line and four windows along the
     path) that it can reach straight over free cells, in its forward half
     plane and within its turn rate (a turn of at most ``d / turn_radius``
     radians over a leg of length ``d``). It never reverses or turns on the
-    spot. Where nothing ahead fits the turn rate it takes the farthest
-    forward way that is clear and counts a violation; where nothing forward
-    is clear at all, the next point of the path.
+    spot. Where nothing ahead fits the turn rate it takes the farthest clear
+    forward way and counts a violation. Where the path turns back on itself
+    (a dead end, or the way back after a turn-round) it makes a U-turn of
+    its turning radius into free water, to whichever side is clear; only
+    when neither is does it take the next point of the path, counting a
+    violation.
 
-    The result joins the same hit and leave points through points of the
-    same path, so it is never longer than the path (triangle inequality) and
-    every leg is on the grid's free cells.
+    Every leg is on the grid's free cells. Without U-turns the result joins
+    the same hit and leave points through points of the same path, so it is
+    never longer than the path (triangle inequality).
+
+    Returns
+    -------
+    path, violations
+        The forward path and the number of turns beyond the turn rate.
     """
     if len(path) < 3:
         return path, 0
     s = grid.spec
     cells, rows, cols, west, north, res = grid.cells, s.rows, s.cols, s.west, s.north, s.resolution
+
+    def clear(a: XY, b: XY) -> bool:
+        return segment_clear_cells(cells, rows, cols, west, north, res, a, b)
+
     pts = path
     n = len(pts) - 1
-    # Cumulative length along the path, to bound the look-ahead.
     cum = [0.0]
     for a, b in zip(pts[:-1], pts[1:]):
         cum.append(cum[-1] + math.dist(a, b))
     heading = math.radians(bearing_deg)
     out = [pts[0]]
+    pos = pts[0]
     violations = 0
     i = 0
     along = 4.0 * window_m
+    radius = max(turn_radius_m, res)
     while i < n:
         best_rate = best_fwd = -1
-        px, py = pts[i]
+        px, py = pos
         j = i + 1
         while j <= n and cum[j] - cum[i] <= along + res:
             qx, qy = pts[j]
             d = math.hypot(qx - px, qy - py)
-            if d <= window_m and d > 1e-9:
+            if 1e-9 < d <= window_m:
                 course = math.atan2(qx - px, qy - py)
                 turn = abs((course - heading + math.pi) % (2 * math.pi) - math.pi)
-                if turn <= math.pi / 2 + 1e-9 and segment_clear_cells(cells, rows, cols, west, north, res, (px, py), (qx, qy)):
+                if turn <= math.pi / 2 + 1e-9 and clear((px, py), (qx, qy)):
                     best_fwd = j
                     limit = d / turn_radius_m if turn_radius_m > 0 else math.pi
                     if turn <= limit + 1e-9:
                         best_rate = j
+            elif d <= 1e-9:
+                best_rate = best_fwd = j
             j += 1
         if best_rate > 0:
             nxt = best_rate
@@ -334,11 +372,38 @@ def forward_only(
             nxt = best_fwd
             violations += 1
         else:
+            turn_pts = _u_turn(pos, heading, radius, clear)
+            if turn_pts is not None:
+                out.extend(turn_pts)
+                pos = turn_pts[-1]
+                heading = (heading + math.pi) % (2 * math.pi)
+                continue
             nxt = i + 1
             violations += 1
         qx, qy = pts[nxt]
         if math.hypot(qx - px, qy - py) > 1e-9:
             heading = math.atan2(qx - px, qy - py)
-        out.append(pts[nxt])
+            out.append(pts[nxt])
+        pos = pts[nxt]
         i = nxt
     return out, violations
+
+
+def _u_turn(pos: XY, heading: float, radius: float, clear: Callable[[XY, XY], bool]) -> list[XY] | None:
+    """A half circle of ``radius`` reversing the heading, to port or starboard, if clear."""
+    fx, fy = math.sin(heading), math.cos(heading)
+    for side in (1.0, -1.0):  # +1 port (left), -1 starboard
+        # Left normal of a bearing (fx, fy) in an east/north frame is (-fy, fx).
+        nx, ny = -fy * side, fx * side
+        cx, cy = pos[0] + radius * nx, pos[1] + radius * ny
+        pts: list[XY] = []
+        for k in range(1, 13):
+            a = math.pi * k / 12.0
+            # From the vehicle (at -n from the centre) round through the forward side.
+            ox = -nx * math.cos(a) + fx * math.sin(a)
+            oy = -ny * math.cos(a) + fy * math.sin(a)
+            pts.append((cx + radius * ox, cy + radius * oy))
+        chain = [pos] + pts
+        if all(clear(chain[k], chain[k + 1]) for k in range(len(chain) - 1)):
+            return pts
+    return None

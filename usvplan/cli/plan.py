@@ -31,7 +31,7 @@ from usvplan.sweep import SweepParams
 PLAN = "Plan options"
 VEHICLE = "Vehicle options"
 
-DEFAULT_PLANNER = "bug2"
+DEFAULT_PLANNER = "improved"
 
 
 def parse_lonlat(text: str, option: str) -> tuple[float, float]:
@@ -112,6 +112,19 @@ def plan_command(
         str,
         typer.Option("--planner", metavar="NAME", help=f"Obstacle avoider: {', '.join(sorted(PLANNERS))}.", rich_help_panel=PLAN),
     ] = DEFAULT_PLANNER,
+    no_smooth: Annotated[
+        bool,
+        typer.Option("--no-smooth", help="Do not smooth the improved planner's bypasses with Bezier curves.", rich_help_panel=PLAN),
+    ] = False,
+    turn_radius: Annotated[
+        float | None,
+        typer.Option(
+            "--turn-radius",
+            metavar="M",
+            help="Turning radius the smoothing aims for and the report checks, metres. Default: speed / turn rate.",
+            rich_help_panel=VEHICLE,
+        ),
+    ] = None,
     seed: Annotated[
         int, typer.Option("--seed", metavar="N", help="Seed for planners that draw random numbers.", rich_help_panel=PLAN)
     ] = 0,
@@ -197,6 +210,8 @@ def plan_command(
     when = parse_time(start_time)
     start_lonlat = parse_lonlat(start, "--start") if start is not None else None
     vehicle = Vehicle(speed_kn=speed, turn_rate_deg_s=turn_rate)
+    if turn_radius is not None:
+        require_positive(turn_radius, "--turn-radius")
     outputs = OutputSet(overwrite=overwrite, create_dirs=True)
     targets: dict[str, Path] = {}
     if out is not None:
@@ -235,6 +250,8 @@ def plan_command(
             sensor=SensorParams(range_m=sensor_range),
             vehicle=vehicle,
             planner=planner,
+            smooth=not no_smooth,
+            turn_radius_m=turn_radius,
             seed=seed,
         )
         mission = plan_mission(loaded.world, loaded.area_local, params, unknown_geom)

@@ -27,7 +27,7 @@ from usvplan import __version__
 from usvplan.io.crs import WGS84, crs_label, to_crs, transformer
 from usvplan.io.geojson import STYLE, dumps, feature_collection
 from usvplan.io.gpx import GpxWaypoint, write_gpx
-from usvplan.pipeline import Mission
+from usvplan.pipeline import Mission, PathMetrics
 from usvplan.sim import KNOT_M_S
 
 XY = tuple[float, float]
@@ -235,8 +235,8 @@ def report(mission: Mission, info: RunInfo, runtime_s: float, route_names: Seque
                 "steps": bp.steps,
             }
         )
-    mt = m.metrics
     sweep = m.params.sweep
+    final = _metrics_dict(m.metrics, m, crs)
     return {
         "usvplan": __version__,
         "inputs": {
@@ -252,35 +252,42 @@ def report(mission: Mission, info: RunInfo, runtime_s: float, route_names: Seque
             "resolution_m": _r(w.spec.resolution, 3),
             "crs": crs_label(crs),
             "planner": m.params.planner,
+            "smoothing": m.smoothing is not None,
             "angle_deg": _r(plan.bearing_deg, 3),
             "angle_given": sweep.angle_deg is not None,
             "speed_kn": _r(m.params.vehicle.speed_kn, 3),
             "turn_rate_deg_s": _r(m.params.vehicle.turn_rate_deg_s, 3),
+            "turn_radius_m": _r(m.turn_radius_m, 3),
             "start": _pt(sweep.start, crs),
             "seed": m.params.seed,
         },
         "grid": {k: v for k, v in stats.as_dict().items() if k not in ("crs", "safety_m", "resolution_m")},
         "path": {
-            "length_m": _r(mt.length_m),
-            "bypass_length_m": _r(mt.bypass_length_m),
-            "hit_points": mt.hit_points,
-            "turns": mt.turns,
-            "duration_s": _r(mt.duration_s),
+            **final["path"],
             "speed_m_s": _r(m.params.vehicle.speed_kn * KNOT_M_S, 4),
             "route_points": int(len(m.route)),
             "gpx_routes": len(route_names),
-            "gpx_route_names": list(route_names[:3]) + (["..."] if len(route_names) > 4 else []) + list(route_names[-1:] if len(route_names) > 3 else []),
-            "outside_area_length_m": _r(mt.outside.length_m),
-            "outside_area_max_m": _r(mt.outside.max_distance_m),
+            "gpx_route_names": _abridged(list(route_names)),
         },
-        "safety": {
-            "min_clearance_m": _r(mt.clearance.min_m, 2),
-            "min_clearance_at": _pt(mt.clearance.at, crs),
-            "safety_m": _r(w.safety_m, 3),
+        "smoothness": final["smoothness"],
+        "safety": {**final["safety"], "safety_m": _r(w.safety_m, 3)},
+        "turning": {
+            "turn_radius_m": _r(m.turn_radius_m, 3),
+            "min_radius_m": _r(m.smoothing.min_radius_m, 3) if m.smoothing is not None else None,
+            "satisfied": bool(m.smoothing is not None and m.smoothing.min_radius_m >= m.turn_radius_m - 1e-9),
+            "corners_smoothed": m.smoothing.corners if m.smoothing is not None else 0,
+            "corners_relaxed": m.smoothing.relaxed if m.smoothing is not None else 0,
+            "corners_sharp": m.smoothing.sharp if m.smoothing is not None else 0,
+            "max_turn_deg": _r(180.0 - final["smoothness"]["corner_angle_min_deg"], 3)
+            if final["smoothness"]["corner_angle_min_deg"] is not None
+            else None,
         },
+        "before_smoothing": _metrics_dict(m.raw_metrics, m, crs) if m.smoothing is not None else None,
         "lanes": {
             "count": len(plan.lanes),
             "sailed": len(plan.sailed_lanes),
+            "split_at_land": plan.split,
+            "obstacles_kept_in_lanes": plan.bridged,
             "skipped": skipped,
             "legs_not_fully_sailed": legs,
             "planned_length_m": _r(sum(lane.length_m for lane in plan.lanes)),
@@ -288,6 +295,39 @@ def report(mission: Mission, info: RunInfo, runtime_s: float, route_names: Seque
         "bypasses": bypasses,
         "warnings": list(info.warnings),
         "runtime_s": {k: round(v, 3) for k, v in {"total": runtime_s, **m.timings_s}.items()},
+    }
+
+
+def _abridged(names: list[str]) -> list[str]:
+    """The first three and the last of a long list."""
+    return names if len(names) <= 4 else names[:3] + ["..."] + names[-1:]
+
+
+def _metrics_dict(mt: PathMetrics, m: Mission, crs: CRS) -> dict[str, Any]:
+    sm = mt.smoothness
+    return {
+        "path": {
+            "length_m": _r(mt.length_m),
+            "bypass_length_m": _r(mt.bypass_length_m),
+            "hit_points": mt.hit_points,
+            "turns": mt.turns,
+            "duration_s": _r(mt.duration_s),
+            "outside_area_length_m": _r(mt.outside.length_m),
+            "outside_area_max_m": _r(mt.outside.max_distance_m),
+        },
+        "smoothness": {
+            "point_angle_std_deg": _r(sm.point_angle_std_deg, 4),
+            "point_angle_var_deg2": _r(sm.point_angle_var_deg2, 4),
+            "course_angle_std_deg": _r(sm.course_angle_std_deg, 4),
+            "course_angle_var_deg2": _r(sm.course_angle_var_deg2, 4),
+            "corner_angle_mean_deg": _r(sm.corner_angle_mean_deg, 3),
+            "corner_angle_min_deg": _r(sm.corner_angle_min_deg, 3),
+            "points": sm.points,
+        },
+        "safety": {
+            "min_clearance_m": _r(mt.clearance.min_m, 2),
+            "min_clearance_at": _pt(mt.clearance.at, crs),
+        },
     }
 
 

@@ -1,0 +1,142 @@
+"""The reference paper's two test worlds, rebuilt (its section 4.1, tables 3 and 5).
+
+The paper gives, for each world, the start and end of the M-line, the hit
+points of its planners, the safety radius (2 units), the sensor range (80
+units, section 4.3), and figures and words for the obstacle: in mode 1 it
+"extends far to starboard and little to port", in mode 3 it is narrower
+than D/2 on both sides. The obstacles below are drawn to fit: they span the
+M-line between the hit points, their widths are chosen so that the improved
+Bug's bypass comes near the paper's length, and their borders are jagged
+(deterministically) the way a binarised chart's are, which is where the
+traditional Bug's stair steps and dead ends come from.
+
+Units are metres on a 1 m grid with cell centres on whole coordinates, so
+the paper's points are cell centres. The vehicle turns on a radius of
+about 2 units.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pyproj import CRS
+from shapely.geometry import GeometryCollection, Polygon, box
+
+from usvplan.chart import VectorChart
+from usvplan.pipeline import MissionParams
+from usvplan.sensor import SensorParams
+from usvplan.sim import Vehicle
+from usvplan.sweep import SweepParams
+from usvplan.world import GridSpec, GridWorld, build_world
+
+#: The paper's figures: hit points and bypass lengths (tables 3 and 5).
+PAPER_TABLES = {
+    "mode1": {
+        "traditional": {"hits": [(31, 159), (31, 52)], "path_length": 206.1543, "bypass_length": 161.1543, "time_ms": 24.973},
+        "expanded": {"hits": [(31, 162), (31, 49)], "path_length": 208.3970, "bypass_length": 170.3970, "time_ms": 25.274},
+        "improved": {"hits": [(31, 162), (31, 49)], "path_length": 167.5685, "bypass_length": 130.5685, "time_ms": 22.198},
+    },
+    "mode3": {
+        "traditional": {"hits": [(185, 155), (185, 275)], "path_length": 591.8284, "bypass_length": 552.4142, "time_ms": 45.256},
+        "expanded": {"hits": [(185, 155), (185, 275)], "path_length": 607.0000, "bypass_length": 571.0000, "time_ms": 45.718},
+        "improved": {"hits": [(185, 155), (185, 275)], "path_length": 525.8600, "bypass_length": 489.8600, "time_ms": 39.392},
+    },
+}
+
+#: The paper's smoothness figures (tables 4 and 6): before and after smoothing.
+PAPER_SMOOTHNESS = {
+    "mode1": {
+        "before": {"point_angle_std_deg": 22.7714, "point_angle_var_deg2": 518.5376, "course_angle_std_deg": 31.8955, "course_angle_var_deg2": 1017.3214, "corner_angle_mean_deg": 163.13},
+        "after": {"point_angle_std_deg": 1.7058, "point_angle_var_deg2": 2.9099, "course_angle_std_deg": 12.8192, "course_angle_var_deg2": 164.3311, "corner_angle_mean_deg": 178.65},
+    },
+    "mode3": {
+        "before": {"point_angle_std_deg": 30.3274, "point_angle_var_deg2": 919.7517, "course_angle_std_deg": 55.5319, "course_angle_var_deg2": 3083.7897, "corner_angle_mean_deg": 148.27},
+        "after": {"point_angle_std_deg": 1.7820, "point_angle_var_deg2": 3.1756, "course_angle_std_deg": 45.2855, "course_angle_var_deg2": 2050.7763, "corner_angle_mean_deg": 177.98},
+    },
+}
+
+SAFETY = 2.0
+SENSOR_RANGE = 80.0
+SPACING = SENSOR_RANGE * math.sqrt(2.0)
+
+
+@dataclass(frozen=True, eq=False)
+class PaperWorld:
+    """One of the paper's worlds: the grid world, the M-line and the mission parameters."""
+
+    name: str
+    world: GridWorld
+    start: tuple[float, float]
+    end: tuple[float, float]
+    obstacle: Polygon
+
+    def params(self, planner: str, smooth: bool = True) -> MissionParams:
+        """Mission parameters of the paper's set-up for ``planner``."""
+        return MissionParams(
+            sweep=SweepParams(spacing_m=SPACING),
+            sensor=SensorParams(range_m=SENSOR_RANGE),
+            # 1 kn and 15 deg/s: a turning radius of about 2 units.
+            vehicle=Vehicle(speed_kn=1.0, turn_rate_deg_s=15.0),
+            planner=planner,
+            smooth=smooth,
+        )
+
+
+def jagged(outline: list[tuple[float, float]], amplitude: float, step: float, seed: int) -> Polygon:
+    """A polygon whose edges are broken into ``step``-long pieces displaced by up to ``amplitude``."""
+    rng = np.random.default_rng(seed)
+    pts: list[tuple[float, float]] = []
+    ring = outline + outline[:1]
+    for (x0, y0), (x1, y1) in zip(ring[:-1], ring[1:]):
+        length = math.hypot(x1 - x0, y1 - y0)
+        n = max(1, int(length // step))
+        nx, ny = (y1 - y0) / length, -(x1 - x0) / length
+        for k in range(n):
+            f = k / n
+            d = 0.0 if k == 0 else float(rng.uniform(-amplitude, amplitude))
+            pts.append((x0 + f * (x1 - x0) + d * nx, y0 + f * (y1 - y0) + d * ny))
+    return Polygon(pts).buffer(0)
+
+
+def _world(name: str, obstacle: Polygon, bounds: tuple[float, float, float, float], area: Polygon) -> GridWorld:
+    west, south, east, north = bounds
+    spec = GridSpec(
+        west=west - 0.5,
+        north=north + 0.5,
+        resolution=1.0,
+        rows=int(north - south) + 1,
+        cols=int(east - west) + 1,
+        crs=CRS.from_epsg(32651),
+    )
+    chart = VectorChart(
+        source=f"paper {name}",
+        obstacles=GeometryCollection([obstacle]),
+        walls=GeometryCollection(),
+        coverage=None,
+        extent=obstacle.bounds,
+        description=f"the paper's {name} obstacle, rebuilt",
+    )
+    return build_world(area, [chart], spec, SAFETY)
+
+
+def mode1() -> PaperWorld:
+    """Mode 1: start (31, 177), end (31, 30); the obstacle reaches far to starboard (west), little to port."""
+    start, end = (31.0, 177.0), (31.0, 30.0)
+    # Heading south, starboard is west. The border runs out of sensor range
+    # to the west; to the east it ends 6 units from the M-line.
+    outline = [(-75.0, 52.5), (37.5, 52.5), (37.5, 158.5), (-75.0, 158.5)]
+    obstacle = jagged(outline, amplitude=1.2, step=4.0, seed=1)
+    area = box(-60.0, 20.0, 120.0, 190.0)
+    return PaperWorld("mode1", _world("mode1", obstacle, (-60.0, 0.0, 120.0, 210.0), area), start, end, obstacle)
+
+
+def mode3() -> PaperWorld:
+    """Mode 3: start (185, 143), end (185, 298); the obstacle is narrower than D/2 on both sides."""
+    start, end = (185.0, 143.0), (185.0, 298.0)
+    # Heading north, port is west: 15 units to port, 25 to starboard.
+    outline = [(170.0, 157.5), (210.0, 157.5), (210.0, 272.5), (170.0, 272.5)]
+    obstacle = jagged(outline, amplitude=1.2, step=4.0, seed=3)
+    area = box(100.0, 120.0, 270.0, 320.0)
+    return PaperWorld("mode3", _world("mode3", obstacle, (90.0, 60.0, 280.0, 380.0), area), start, end, obstacle)
