@@ -257,7 +257,8 @@ def excursion(route: Points, area: BaseGeometry, resolution_m: float) -> Excursi
     if len(route) < 2:
         return Excursion(0.0, 0.0)
     shapely.prepare(area)
-    inside_v = shapely.contains_xy(area, route[:, 0], route[:, 1])
+    # On the boundary counts as inside.
+    inside_v = shapely.intersects_xy(area, route[:, 0], route[:, 1])
     suspect = ~inside_v[:-1] | ~inside_v[1:]
     if not area.equals(area.convex_hull):
         candidates = np.flatnonzero(~suspect)
@@ -272,7 +273,7 @@ def excursion(route: Points, area: BaseGeometry, resolution_m: float) -> Excursi
     for k in idx:
         seg = LineString(route[k : k + 2])
         pts = shapely.get_coordinates(shapely.segmentize(seg, resolution_m))
-        inside = shapely.contains_xy(area, pts[:, 0], pts[:, 1])
+        inside = shapely.intersects_xy(area, pts[:, 0], pts[:, 1])
         steps = np.hypot(*np.diff(pts, axis=0).T)
         length_out += float(steps[~inside[:-1] & ~inside[1:]].sum())
         if (~inside).any():

@@ -347,10 +347,12 @@ def _route(sim: SimResult, grid: FollowGrid) -> tuple[Points, list[tuple[int, in
             pieces.append(piece)
             count += len(piece)
 
-    for first, last in sim.bypass_spans:
+    for (first, last), ev in zip(sim.bypass_spans, sim.bypasses):
         if first > cursor:
             add(path[cursor:first])
-        b = simplify_clear(as_points(path[first : last + 1]), spec.resolution / 2.0, grid)
+        b = as_points(path[first : last + 1])
+        if not ev.bypass.turn_points:
+            b = simplify_clear(b, spec.resolution / 2.0, grid)
         start = count - 1 if pieces and np.allclose(pieces[-1][-1], b[0]) else count
         add(b)
         spans.append((start, count - 1))

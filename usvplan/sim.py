@@ -19,6 +19,7 @@ Frames: metres in the local CRS; bearings clockwise from grid north.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Literal
@@ -27,7 +28,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy import ndimage
 
-from usvplan.avoid.base import XY, Avoider, Bypass, FollowGrid, MLine, first_block, path_length
+from usvplan.avoid.base import XY, Avoider, Bypass, FollowGrid, Hit, MLine, first_block, into_cell, path_length
 from usvplan.errors import PlanningError
 from usvplan.gridline import segment_cells
 from usvplan.params import require_positive
@@ -214,6 +215,25 @@ class SimResult:
         return float(sum(e.bypass.length_m for e in self.bypasses))
 
 
+def _exit_t(sw: SimWorld, mline: MLine, hit: Hit) -> float:
+    """Parameter of the first reachable point of the M-line beyond the obstacle at ``hit``."""
+    spec = sw.grid.spec
+    sc = segment_cells(spec, hit.point, mline.b)
+    inside = spec.contains_rc(sc.rows, sc.cols)
+    ok = np.zeros(len(sc), dtype=bool)
+    idx = np.flatnonzero(inside)
+    ok[idx] = sw.reachable[sc.rows[idx], sc.cols[idx]]
+    blocked = np.flatnonzero(~ok)
+    if not len(blocked):
+        return 1.0
+    after = np.flatnonzero(ok[blocked[0] :])
+    if not len(after):
+        return 1.0
+    k = int(blocked[0] + after[0])
+    seg = MLine(hit.point, mline.b)
+    return mline.t(seg.point(float(sc.t0[k])))
+
+
 def _reachable_span(sw: SimWorld, a: XY, b: XY) -> tuple[XY, XY] | None:
     """The first and last points of ``a -> b`` in reachable follow-grid cells."""
     spec = sw.grid.spec
@@ -229,6 +249,11 @@ def _reachable_span(sw: SimWorld, a: XY, b: XY) -> tuple[XY, XY] | None:
     seg = MLine(a, b)
     p0 = a if i0 == 0 else seg.point(float((sc.t0[i0] + sc.t1[i0]) / 2.0))
     p1 = b if i1 == ok.size - 1 else seg.point(float((sc.t0[i1] + sc.t1[i1]) / 2.0))
+    g = sw.grid
+    if i0 > 0:
+        p0 = into_cell(g, p0, g.index(int(sc.rows[i0]), int(sc.cols[i0])))
+    if i1 < ok.size - 1:
+        p1 = into_cell(g, p1, g.index(int(sc.rows[i1]), int(sc.cols[i1])))
     return p0, p1
 
 
@@ -273,13 +298,18 @@ def simulate(plan: SweepPlan, sw: SimWorld, avoider: Avoider) -> SimResult:
                 records.append(LegRecord(k, "lane", leg.lane, "skipped", "no part of the lane is in water the vehicle can reach"))
                 continue
             a, b = span
-            if math.dist(pos, a) > 1e-6:
+            lane_line = MLine(a, b)
+            on_lane = abs(lane_line.side(pos)) < 1e-6 * sw.grid.spec.resolution + 1e-9 and 0.0 <= lane_line.t(pos) <= 1.0
+            if math.dist(pos, a) > 1e-6 and not on_lane:
                 # The previous transit could not end on the lane: get there first.
-                status, pos = _sail(sw, avoider, MLine(pos, a), pos, k, None, path, bypass_spans, events)
+                status, pos = _sail(sw, avoider, MLine(pos, a), pos, k, None, path, bypass_spans, events, _bearing(a, b))
                 if status is not None:
                     records.append(LegRecord(k, "lane", leg.lane, "stopped", status))
                     continue
-            status, pos = _sail(sw, avoider, MLine(a, b), pos, k, leg.lane, path, bypass_spans, events)
+            nxt = _transit_target(legs, spans, k + 1) if k + 1 < len(legs) else None
+            status, pos = _sail(
+                sw, avoider, lane_line, pos, k, leg.lane, path, bypass_spans, events, None if nxt is None else _bearing(b, nxt)
+            )
             partial = math.dist(a, leg.start) > 1e-6 or math.dist(b, leg.end) > 1e-6
             if status is not None:
                 records.append(LegRecord(k, "lane", leg.lane, "stopped", status))
@@ -292,7 +322,13 @@ def simulate(plan: SweepPlan, sw: SimWorld, avoider: Avoider) -> SimResult:
             if target is None:
                 records.append(LegRecord(k, "transit", None, "skipped", "no reachable lane follows"))
                 continue
-            status, pos = _sail(sw, avoider, MLine(pos, target), pos, k, None, path, bypass_spans, events)
+            nxt_lane = next((j for j in range(k + 1, len(legs)) if legs[j].kind == "lane" and spans.get(j) is not None), None)
+            lane_bearing = None
+            if nxt_lane is not None:
+                span2 = spans[nxt_lane]
+                assert span2 is not None
+                lane_bearing = _bearing(span2[0], span2[1])
+            status, pos = _sail(sw, avoider, MLine(pos, target), pos, k, None, path, bypass_spans, events, lane_bearing)
             records.append(LegRecord(k, "transit", None, "sailed" if status is None else "stopped", status))
     return SimResult(path=path, bypass_spans=bypass_spans, bypasses=events, legs=records, start=start)
 
@@ -307,6 +343,10 @@ def _transit_target(legs: list[Leg], spans: dict[int, tuple[XY, XY] | None], k: 
     return None
 
 
+def _bearing(a: XY, b: XY) -> float:
+    return math.degrees(math.atan2(b[0] - a[0], b[1] - a[1])) % 360.0
+
+
 def _sail(
     sw: SimWorld,
     avoider: Avoider,
@@ -317,27 +357,44 @@ def _sail(
     path: list[XY],
     bypass_spans: list[tuple[int, int]],
     events: list[BypassEvent],
+    next_bearing_deg: float | None = None,
 ) -> tuple[str | None, XY]:
-    """Sail one M-line from ``pos``; return (why it stopped, or None; where it is)."""
+    """Sail one M-line from ``pos``; return (why it stopped, or None; where it is).
+
+    ``next_bearing_deg`` is the heading of the leg after this one, for an
+    avoider that rejoins the track at the goal.
+    """
     if mline.length < 1e-9:
         return None, pos
     cur = pos
     for _ in range(int(mline.length / (0.5 * sw.grid.spec.resolution)) + 8):
-        hit = first_block(sw.grid, mline, cur, leg)
+        try:
+            hit = first_block(sw.grid, mline, cur, leg)
+        except ValueError:
+            return "the vehicle found itself in a blocked cell (a simulation fault: please report it)", cur
         if hit is None:
             path.append(mline.b)
             return None, mline.b
+        # The last point before the hit that is not the hit itself (nudges are micrometres).
+        prev = next((q for q in reversed(path) if math.dist(q, hit.point) > 1e-3), None)
+        heading = _bearing(prev, hit.point) if prev is not None else mline.bearing_deg
+        hit = dataclasses.replace(hit, t_exit=_exit_t(sw, mline, hit), next_bearing_deg=next_bearing_deg, heading_deg=heading)
         path.append(hit.point)
         first = len(path) - 1
         bp = avoider.bypass(hit, sw.grid, sw.budget_for(hit.blocked))
         path.extend(bp.path[1:])
         bypass_spans.append((first, len(path) - 1))
         events.append(BypassEvent(leg=leg, lane=lane, hit=hit.point, bypass=bp, bypass_bearing_deg=mline.bearing_deg))
-        if bp.outcome != "left" or bp.leave is None:
+        if bp.outcome != "left" or bp.resume_at is None:
             return {
                 "unreachable": "went right round the obstacle without finding the way on: the goal is cut off",
                 "budget": "stopped by the step budget going round an obstacle",
                 "trapped": "trapped: no free cell around the vehicle",
             }.get(bp.outcome, bp.outcome), path[-1]
-        cur = bp.leave
+        resume = bp.resume_at
+        assert resume is not None
+        if math.dist(resume, mline.b) > 1e-9 and abs(mline.side(resume)) > 1e-6 * sw.grid.spec.resolution + 1e-9:
+            # Resumed off this M-line (on the next leg): this one is done.
+            return None, resume
+        cur = resume
     return "no progress along the M-line", cur

@@ -172,6 +172,16 @@ class Hit:
         Index of the leg being sailed.
     t_from
         Parameter on the M-line where this straight run began.
+    t_exit
+        Parameter of the first point beyond the obstacle where the M-line
+        is in water the vehicle can reach (1 when it never is, short of the
+        goal).
+    next_bearing_deg
+        Grid bearing of the leg that follows this M-line, if any: where the
+        vehicle heads once it reaches the goal.
+    heading_deg
+        The vehicle's course arriving at the hit point (the M-line's bearing
+        unless the hit comes at once after a turn onto it), or ``None``.
     """
 
     mline: MLine
@@ -182,6 +192,9 @@ class Hit:
     direction: int
     leg: int
     t_from: float = 0.0
+    t_exit: float = 1.0
+    next_bearing_deg: float | None = None
+    heading_deg: float | None = None
 
 
 Outcome = Literal["left", "unreachable", "budget", "trapped", "edge"]
@@ -213,6 +226,17 @@ class Bypass:
         ``None`` where the avoider does not measure them.
     steps
         Follower iterations used.
+    notes
+        Remarks for the report.
+    resume
+        Where the vehicle takes up the M-line again when that is past the
+        leave point (the improved planner turns onto the track along it).
+    violations
+        Turns sharper than the vehicle's turn rate allows, where no way
+        within it was clear.
+    turn_points
+        The path is already the turn points to sail (not cell steps to
+        simplify).
     """
 
     path: list[XY]
@@ -224,6 +248,14 @@ class Bypass:
     l_l_m: float | None = None
     steps: int = 0
     notes: tuple[str, ...] = field(default=())
+    resume: XY | None = None
+    violations: int = 0
+    turn_points: bool = False
+
+    @property
+    def resume_at(self) -> XY | None:
+        """Where the straight run along the M-line resumes (the path's end)."""
+        return self.resume if self.resume is not None else self.leave
 
     @property
     def length_m(self) -> float:
@@ -285,7 +317,7 @@ class Trace:
 
 
 def follow_turning_back(
-    grid: FollowGrid, hit: Hit, hand: Hand, budget: int, patience: int | None = None
+    grid: FollowGrid, hit: Hit, hand: Hand, budget: int, patience: int | None = None, first_exit: bool = False
 ) -> tuple[list[int], Trace, Hand]:
     """Following with turning back: from the grid's edge always, from a long border with ``patience``.
 
@@ -310,11 +342,11 @@ def follow_turning_back(
         live = [h for h in hands if h not in dead]
         remaining = max(budget - spent, 1)
         if not live:
-            tr = follow(grid, hit, hand, remaining, stop_at_edge=False)
+            tr = follow(grid, hit, hand, remaining, stop_at_edge=False, first_exit=first_exit)
             return cells + tr.cells[1:], tr, hand
         h = live[tries % len(live)]
         allow = min(limit, remaining)
-        tr = follow(grid, hit, h, allow)
+        tr = follow(grid, hit, h, allow, first_exit=first_exit)
         if tr.outcome == "edge":
             dead.add(h)
         elif not (tr.outcome == "budget" and allow < remaining):
@@ -325,6 +357,20 @@ def follow_turning_back(
         tries += 1
         if tries % max(len(live), 1) == 0:
             limit *= 2
+
+
+def into_cell(grid: FollowGrid, p: XY, cell: int) -> XY:
+    """``p`` moved a hair towards the centre of ``cell``, so that it lies strictly inside it.
+
+    A point computed on a line that runs along a cell boundary can fall, by
+    rounding, in the neighbour across it.
+    """
+    cx, cy = grid.centre(cell)
+    return (p[0] + 1e-6 * (cx - p[0]), p[1] + 1e-6 * (cy - p[1]))
+
+
+#: (row step, column step) of each direction.
+_DIRECTIONS = {(0, 1): EAST, (-1, 0): NORTH, (0, -1): WEST, (1, 0): SOUTH}
 
 
 def first_block(grid: FollowGrid, mline: MLine, start: XY, leg: int) -> Hit | None:
@@ -352,9 +398,21 @@ def first_block(grid: FollowGrid, mline: MLine, start: XY, leg: int) -> Hit | No
     if not blocked.any():
         return None
     j = int(np.argmax(blocked))
-    if j == 0:
-        raise ValueError("the vehicle is in a blocked cell")
     seg = MLine(start, mline.b)
+    if j == 0:
+        # The start is on a cell boundary, in a free cell by the point rule,
+        # and the segment leaves through the blocked neighbour: a hit at once.
+        own = grid.cell_of(*start) if grid.free_at(*start) else -1
+        first = grid.index(int(rows[0]), int(cols[0])) if bool(inside[0]) else -1
+        if own >= 0 and first >= 0 and own != first:
+            orow, ocol = grid.rc(own)
+            step = (int(rows[0]) - orow, int(cols[0]) - ocol)
+            if step in _DIRECTIONS:
+                return Hit(
+                    mline=mline, point=start, t=mline.t(start), cell=own, blocked=first,
+                    direction=_DIRECTIONS[step], leg=leg, t_from=mline.t(start),
+                )
+        raise ValueError("the vehicle is in a blocked cell")
 
     def on_mline(t_seg: float) -> tuple[XY, float]:
         p = seg.point(t_seg)
@@ -379,7 +437,8 @@ def first_block(grid: FollowGrid, mline: MLine, start: XY, leg: int) -> Hit | No
         b_rc = (int(rows[j]), int(cols[j]))
         point, t = on_mline(float((sc.t0[j - 1] + sc.t1[j - 1]) / 2.0))
     dr, dc = b_rc[0] - h_rc[0], b_rc[1] - h_rc[1]
-    direction = {(0, 1): 0, (-1, 0): 1, (0, -1): 2, (1, 0): 3}[(dr, dc)]
+    direction = _DIRECTIONS[(dr, dc)]
+    point = into_cell(grid, point, grid.index(*h_rc))
     return Hit(
         mline=mline,
         point=point,
@@ -404,6 +463,7 @@ def follow(
     budget: int,
     stop_at_leave: bool = True,
     stop_at_edge: bool = True,
+    first_exit: bool = False,
 ) -> Trace:
     """Follow the obstacle's border from the hit with one hand on the wall.
 
@@ -426,6 +486,10 @@ def follow(
     stop_at_edge
         Stop (outcome ``"edge"``) on reaching the grid's edge: the edge is
         a wall but not an obstacle to go round, so the caller turns back.
+    first_exit
+        Leave only where the M-line comes out of the obstacle met (at the
+        hit's ``t_exit``, within a cell and a half), not at any crossing
+        closer to the goal: no reachable stretch of the M-line is skipped.
     """
     cells = grid.cells
     edge = grid.edge if stop_at_edge else bytearray(len(grid.cells))
@@ -442,6 +506,8 @@ def follow(
     t_min = hit.t + 0.5 * res / max(length, res)
     # Crossings of the line's extension beyond the goal are not on the M-line.
     t_max = 1.0 + 1e-9
+    if first_exit and hit.t_exit < 1.0:
+        t_max = min(t_max, hit.t_exit + 1.5 * res / max(length, res))
     turn_wall = -1 if hand == "right" else 1  # towards the wall
     turn_away = -turn_wall
 

@@ -29,6 +29,10 @@ Choices where the paper is silent (``docs/design.md``):
   not wide;
 * ties (L_r == L_l, both at least D/2, infinite ones included) go to mode 1,
   the paper's first case;
+* "meets the M-line again" is where the M-line comes out of the obstacle
+  met, its first point beyond it in water the vehicle can reach: a crossing
+  farther on would skip a stretch of the track (the classic Bug2 leaves at
+  any crossing closer to the goal, and can);
 * mode 3 first goes round to port, like mode 1; when the loop cannot be
   closed (the follower meets the grid's edge or its budget) mode 3 falls
   back to mode 1.
@@ -204,7 +208,13 @@ class MultiMode:
     turn_rate_violations: int = field(default=0)
 
     def bypass(self, hit: Hit, grid: FollowGrid, budget: int) -> Bypass:
-        """Decide the mode at the hit and go round accordingly."""
+        """Decide the mode at the hit and go round accordingly.
+
+        ``budget`` is the follower steps for one loop round the obstacle;
+        turning back and trying the other side, or mode 3's loop and a half,
+        may use three of them.
+        """
+        budget = 3 * budget
         bearing = hit.mline.bearing_deg
         lengths = measure_borders(self.ctx.sensor, observation_point(hit, self.ctx.sensor.params.range_m), bearing)
         mode = decide_mode(lengths, self.ctx.spacing_m)
@@ -223,7 +233,13 @@ class MultiMode:
             hand = "right" if mode == "1" else "left"
             limit = self.ctx.patience * obstacle_depth(grid, hit) + 2.0 * self.ctx.spacing_m
             patience = int(2.0 * limit / grid.spec.resolution) + 16
-            cells, tr, hand = follow_turning_back(grid, hit, hand, budget, patience=patience)
+            cells, tr, hand = follow_turning_back(grid, hit, hand, budget, patience=patience, first_exit=True)
+            if tr.outcome == "unreachable":
+                # The M-line's exit beyond the obstacle is not on this border
+                # (the obstacle only dips into the track's band there): leave
+                # at any crossing closer to the goal, as Bug2 does.
+                cells, tr, hand = follow_turning_back(grid, hit, hand, budget, patience=patience)
+                notes.append("the M-line's exit was not on the border followed: left at the next crossing")
             leave = tr.leave_point
             if len(cells) > len(tr.cells):
                 notes.append("turned back (grid edge or long border) and went round the other side")
@@ -233,8 +249,40 @@ class MultiMode:
         path: list[XY] = [hit.point] + [grid.centre(i) for i in cells]
         if leave is not None:
             path.append(leave)
+        resume: XY | None = None
+        violations = 0
         if self.forward and leave is not None:
-            path, violations = forward_only(path, grid, bearing, self.window_m(grid), self.ctx.turn_radius_m)
+            # Rejoin the track heading along it: aim a window past the leave
+            # point on the M-line, so the last leg turns onto the track.
+            ml = hit.mline
+            w_ = self.window_m(grid)
+            s_ = grid.spec
+
+            def clear(a: XY, b: XY) -> bool:
+                return segment_clear_cells(grid.cells, s_.rows, s_.cols, s_.west, s_.north, s_.resolution, a, b)
+
+            t_ahead = ml.t(leave) + w_ / max(ml.length, 1e-9)
+            tail: list[XY] = []
+            if t_ahead < 1.0:
+                tail = [ml.point(t_ahead)]
+            else:
+                # The window reaches the goal: on to it, and turn onto the
+                # next leg for what is left of the window.
+                tail = [ml.b]
+                if hit.next_bearing_deg is not None:
+                    nb = math.radians(hit.next_bearing_deg)
+                    rest = max((t_ahead - 1.0) * ml.length, 0.5 * w_)
+                    tail.append((ml.b[0] + rest * math.sin(nb), ml.b[1] + rest * math.cos(nb)))
+            prev = leave
+            for q in tail:
+                if math.dist(prev, q) > 1e-6 and clear(prev, q):
+                    path = path + [q]
+                    resume = q
+                    prev = q
+                else:
+                    break
+            arriving = hit.heading_deg if hit.heading_deg is not None else bearing
+            path, violations = forward_only(path, grid, arriving, self.window_m(grid), self.ctx.turn_radius_m)
             self.turn_rate_violations += violations
             if violations:
                 notes.append(f"{violations} turn(s) beyond the turn rate where no forward way within it was clear")
@@ -248,6 +296,9 @@ class MultiMode:
             l_l_m=lengths.l_l,
             steps=len(cells),
             notes=tuple(notes),
+            resume=resume,
+            violations=violations,
+            turn_points=self.forward and leave is not None,
         )
 
     def window_m(self, grid: FollowGrid) -> float:
@@ -285,7 +336,7 @@ def _mode3(grid: FollowGrid, hit: Hit, budget: int, turn_back: bool = True) -> t
     With ``turn_back`` False (a vehicle that may not go astern) the second
     pass always goes on the same way round.
     """
-    tr = follow(grid, hit, "right", budget, stop_at_leave=False)
+    tr = follow(grid, hit, "right", budget, stop_at_leave=False, first_exit=True)
     if not tr.closed or not tr.crossings or tr.cells[-1] != tr.cells[0]:
         return None
     k, _, x = max(tr.crossings, key=lambda c: (c[1], -c[0]))
@@ -348,16 +399,25 @@ def forward_only(
     i = 0
     along = 4.0 * window_m
     radius = max(turn_radius_m, res)
-    while i < n:
+    # The path's last leg is the track the vehicle goes on with: arrive at
+    # its end on a course that can turn onto it.
+    fx, fy = pts[n][0] - pts[n - 1][0], pts[n][1] - pts[n - 1][1]
+    final_course = math.atan2(fx, fy) if math.hypot(fx, fy) > 1e-9 else None
+
+    def search(at: XY, head: float, i0: int) -> tuple[int, int]:
+        """Farthest path points ahead of ``i0`` reachable from ``at``: within the rate, and forward at all."""
         best_rate = best_fwd = -1
-        px, py = pos
-        j = i + 1
-        while j <= n and cum[j] - cum[i] <= along + res:
+        px, py = at
+        j = i0 + 1
+        while j <= n and cum[j] - cum[i0] <= along + res:
             qx, qy = pts[j]
             d = math.hypot(qx - px, qy - py)
             if 1e-9 < d <= window_m:
                 course = math.atan2(qx - px, qy - py)
-                turn = abs((course - heading + math.pi) % (2 * math.pi) - math.pi)
+                turn = abs((course - head + math.pi) % (2 * math.pi) - math.pi)
+                if j == n and final_course is not None:
+                    onto = abs((final_course - course + math.pi) % (2 * math.pi) - math.pi)
+                    turn = max(turn, onto)
                 if turn <= math.pi / 2 + 1e-9 and clear((px, py), (qx, qy)):
                     best_fwd = j
                     limit = d / turn_radius_m if turn_radius_m > 0 else math.pi
@@ -366,20 +426,30 @@ def forward_only(
             elif d <= 1e-9:
                 best_rate = best_fwd = j
             j += 1
+        return best_rate, best_fwd
+
+    while i < n:
+        best_rate, best_fwd = search(pos, heading, i)
         if best_rate > 0:
             nxt = best_rate
         elif best_fwd > 0:
             nxt = best_fwd
             violations += 1
         else:
+            # Turn round where the way goes back, if the water allows and the
+            # way on is then open.
             turn_pts = _u_turn(pos, heading, radius, clear)
             if turn_pts is not None:
-                out.extend(turn_pts)
-                pos = turn_pts[-1]
-                heading = (heading + math.pi) % (2 * math.pi)
-                continue
+                back = (heading + math.pi) % (2 * math.pi)
+                r2, f2 = search(turn_pts[-1], back, i)
+                if f2 > 0:
+                    out.extend(turn_pts)
+                    pos = turn_pts[-1]
+                    heading = back
+                    continue
             nxt = i + 1
             violations += 1
+        px, py = pos
         qx, qy = pts[nxt]
         if math.hypot(qx - px, qy - py) > 1e-9:
             heading = math.atan2(qx - px, qy - py)

@@ -138,7 +138,7 @@ def mission_features(mission: Mission, crs: CRS) -> dict[str, Any]:
             )
         )
     if m.plan.csp is not None:
-        feats.append((Point(_lonlat([m.route[0]], crs)[0]), {"kind": "csp", "name": "CSP", **STYLE["csp"]}))
+        feats.append((Point(_lonlat([m.plan.csp], crs)[0]), {"kind": "csp", "name": "CSP", **STYLE["csp"]}))
     if len(m.route):
         feats.append((Point(_lonlat([m.route[-1]], crs)[0]), {"kind": "end", "name": "END", **STYLE["end"]}))
     for k, ev in enumerate(m.sim.bypasses, start=1):
@@ -181,8 +181,10 @@ def write_mission_gpx(
     route = [tuple(p) for p in _lonlat(m.route, crs).tolist()]
     track = [tuple(p) for p in _lonlat(m.track, crs).tolist()]
     wpts = []
+    if m.plan.csp is not None:
+        csp = _lonlat([m.plan.csp], crs)[0]
+        wpts.append(GpxWaypoint("CSP", float(csp[0]), float(csp[1]), sym="Flag, Green", desc="commence search point"))
     if len(route):
-        wpts.append(GpxWaypoint("CSP", route[0][0], route[0][1], sym="Flag, Green", desc="commence search point"))
         wpts.append(GpxWaypoint("END", route[-1][0], route[-1][1], sym="Flag, Red", desc="end of search"))
     return write_gpx(
         path,

@@ -169,9 +169,11 @@ def parallel_track(area: BaseGeometry, world: GridWorld, params: SweepParams) ->
             else:
                 merged.append(r)
                 split += 1
-        for t0, t1 in merged:
-            if t1 - t0 >= world.spec.resolution:
-                pieces.append(_Piece(line_no, off, t0, t1, (a, b)))
+        kept = [(t0, t1) for t0, t1 in merged if t1 - t0 >= world.spec.resolution]
+        if not kept:
+            skipped.append((line_no, off, a, b, "shorter than a cell in navigable water"))
+        for t0, t1 in kept:
+            pieces.append(_Piece(line_no, off, t0, t1, (a, b)))
     if not pieces:
         if not skipped:
             raise PlanningError("no lane of the pattern meets the search area")

@@ -1,0 +1,79 @@
+"""Bezier smoothing: the paper's equations 4-6, de Casteljau, and the corner curves."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from shapely.geometry import box
+
+from usvplan.avoid.base import FollowGrid
+from usvplan.smooth import apex_radius, bezier_bernstein, cut_for_radius, de_casteljau, smooth_spans
+
+
+def test_de_casteljau_equals_the_bernstein_sum() -> None:
+    rng = np.random.default_rng(4)
+    for degree in (1, 2, 3, 5, 8):
+        ctrl = rng.uniform(-50, 50, (degree + 1, 2))
+        k = np.linspace(0, 1, 33)
+        assert np.allclose(de_casteljau(ctrl, k), bezier_bernstein(ctrl, k), atol=1e-9)
+        # A Bezier curve starts and ends at its end control points.
+        assert np.allclose(de_casteljau(ctrl, [0.0, 1.0]), ctrl[[0, -1]])
+
+
+def test_de_casteljau_is_stable_at_high_degree() -> None:
+    # 60 collinear, evenly spaced control points: the curve is the segment.
+    ctrl = np.column_stack([np.linspace(0, 59, 60), np.zeros(60)])
+    pts = de_casteljau(ctrl, np.linspace(0, 1, 101))
+    assert np.allclose(pts[:, 1], 0.0, atol=1e-9)
+    assert np.allclose(pts[:, 0], np.linspace(0, 59, 101), atol=1e-6)
+
+
+@pytest.mark.parametrize("turn_deg", [10.0, 45.0, 90.0])
+def test_apex_radius_formula_matches_the_curve(turn_deg: float) -> None:
+    th = math.radians(turn_deg)
+    cut = 10.0
+    v = np.array([0.0, 0.0])
+    a = v - cut * np.array([1.0, 0.0])
+    b = v + cut * np.array([math.cos(th), math.sin(th)])
+    pts = de_casteljau(np.stack([a, v, b]), np.linspace(0.45, 0.55, 3))
+    # Radius of the circle through three points near the apex.
+    p1, p2, p3 = pts
+    area2 = abs((p2[0] - p1[0]) * (p3[1] - p1[1]) - (p3[0] - p1[0]) * (p2[1] - p1[1]))
+    r = math.dist(p1, p2) * math.dist(p2, p3) * math.dist(p1, p3) / (2 * area2)
+    assert r == pytest.approx(apex_radius(cut, th), rel=0.01)
+    assert apex_radius(cut_for_radius(7.0, th), th) == pytest.approx(7.0)
+
+
+def test_smoothing_keeps_to_free_cells_and_continuous_heading(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    w = tiny_world(area=box(0, 0, 100, 60), obstacles=[box(40, 20, 60, 40)], safety=2.0, resolution=1.0)
+    grid = FollowGrid(w.spec, w.safe)
+    # Round the box, clear of its safe band by more than the cut: four right angles, joined to a straight track.
+    route = np.array([[0.5, 30.5], [33.5, 30.5], [33.5, 46.5], [66.5, 46.5], [66.5, 30.5], [99.5, 30.5]])
+    out, spans, stats = smooth_spans(route, [(1, 4)], grid, radius_m=3.0)
+    assert stats.corners == 4 and stats.sharp == 0
+    # Ends are kept; the curve never leaves the free cells.
+    assert np.allclose(out[0], route[0]) and np.allclose(out[-1], route[-1])
+    r, c = w.spec.rowcol(out[:, 0], out[:, 1])
+    assert grid.mask[r, c].all()
+    # No heading jump anywhere larger than a sampling step.
+    d = np.diff(out, axis=0)
+    courses = np.degrees(np.arctan2(d[:, 0], d[:, 1]))
+    jumps = np.abs((np.diff(courses) + 180) % 360 - 180)
+    assert jumps.max() <= 30.0
+    assert stats.min_radius_m >= 3.0 - 1e-6
+    # The span now covers the curves.
+    a, b = spans[0]
+    assert 0 < a < b < len(out) - 1
+
+
+def test_smoothing_relaxes_a_corner_that_would_hit_an_obstacle(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    # An L-shaped channel one cell wide at its corner: a big curve would cut into the wall.
+    w = tiny_world(area=box(0, 0, 60, 60), obstacles=[box(11, -20, 80, 49), box(-20, 51, 80, 80)], safety=0.0)
+    grid = FollowGrid(w.spec, w.free)
+    route = np.array([[10.5, 0.5], [10.5, 50.5], [59.5, 50.5]])
+    out, _, stats = smooth_spans(route, [(1, 1)], grid, radius_m=20.0)
+    r, c = w.spec.rowcol(out[:, 0], out[:, 1])
+    assert grid.mask[r, c].all()
+    assert stats.relaxed + stats.sharp == 1
