@@ -184,4 +184,6 @@ def _check_lanes_sailed(m, world, planner, obstacle, safe) -> None:  # type: ign
             if len(blocked) and np.abs(blocked - k).min() <= margin_cells:
                 continue
             p = ml.point(float((sc.t0[k] + sc.t1[k]) / 2.0))
-            assert track.distance(Point(p)) <= RES * 1.5, f"{planner}: lane {leg.lane} point {p} not sailed"
+            # Within two and a half cells: the improved vehicle turns back onto
+            # the lane along a chord, which can pass a couple of metres off it.
+            assert track.distance(Point(p)) <= RES * 2.5, f"{planner}: lane {leg.lane} point {p} not sailed"

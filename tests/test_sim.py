@@ -116,7 +116,7 @@ def test_charted_island_across_a_lane_is_gone_round(tiny_world) -> None:  # type
         # Bug2 turns to port: the obstacle on its right, the way round on the left of the lane.
         assert bp.side == "port"
         # (The first and last cells' centres may be half a cell to the other side.)
-        assert min(MLine(a, b).side(p) for p in bp.path) >= -world.spec.resolution / 2.0 - 1e-6
+        assert min(MLine(a, b).side(p) for p in bp.path) >= -world.spec.resolution / 2.0 - 1e-3  # lanes on a grid line move 0.1 mm/m off it
         assert max(MLine(a, b).side(p) for p in bp.path) > 30.0
     assert_never_in_an_obstacle(m, ~world.free)
     assert LineString(m.route).intersection(island).length == pytest.approx(0.0, abs=1e-6)
@@ -155,7 +155,7 @@ def test_unknown_obstacle_on_a_lane_is_avoided(tiny_world) -> None:  # type: ign
     m = mission(world, unknown=rock)
     # The chart does not show it: the sweep laid lane 3 straight through.
     assert m.plan.bridged == 0 and m.plan.split == 0
-    lane3 = next(lane for lane in m.plan.lanes if abs(lane.start[1] - 225.0) < 1e-6)
+    lane3 = next(lane for lane in m.plan.lanes if abs(lane.start[1] - 225.0) < 1e-3)
     assert LineString([lane3.start, lane3.end]).intersects(rock)
     events = [e for e in m.sim.bypasses if e.lane == lane3.number]
     assert len(events) == 1
@@ -187,7 +187,7 @@ def test_charted_lake_is_skipped_not_looped_on(tiny_world) -> None:  # type: ign
     )
     world = small_world(tiny_world, [ring])
     m = mission(world)
-    lake_lanes = [lane for lane in m.plan.lanes if abs(lane.clipped_start[1] - 375.0) < 1e-6]
+    lake_lanes = [lane for lane in m.plan.lanes if abs(lane.clipped_start[1] - 375.0) < 1e-3]
     assert len(lake_lanes) == 1
     assert lake_lanes[0].skipped is not None and "unreachable" in lake_lanes[0].skipped
     assert len(m.plan.sailed_lanes) == 3

@@ -168,7 +168,7 @@ def test_rectangle_lanes_are_where_lane_offsets_puts_them(tiny_world) -> None:  
     # East-west lanes; the first side is the north one (left of east), 100 m in, then 200 m apart
     # and the extra last lane 100 m inside the south side.
     ys = sorted({round(lane_ends(lane)[0][1], 6) for lane in plan.lanes}, reverse=True)
-    assert ys == [800.0, 600.0, 400.0, 200.0, 100.0]
+    assert ys == pytest.approx([800.0, 600.0, 400.0, 200.0, 100.0], abs=1e-3)  # on grid lines: moved 2e-6 cells
     assert len(plan.lanes) == len(plan.sailed_lanes) == 5
     for lane in plan.lanes:
         xs = sorted(p[0] for p in lane_ends(lane))
@@ -393,7 +393,7 @@ def test_small_island_stays_in_its_lane(tiny_world) -> None:  # type: ignore[no-
     plan = parallel_track(RECT, world, SweepParams(spacing_m=S_RECT))
     assert plan.bridged >= 1
     assert plan.split == 0
-    on_line = [lane for lane in plan.lanes if abs(lane_ends(lane)[0][1] - 400.0) < 1e-6]
+    on_line = [lane for lane in plan.lanes if abs(lane_ends(lane)[0][1] - 400.0) < 1e-3]
     assert len(on_line) == 1
     lane = on_line[0]
     assert lane.skipped is None

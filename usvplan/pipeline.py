@@ -145,6 +145,10 @@ class Mission:
         The same before smoothing (identical when there was none).
     smoothing
         What smoothing did, or ``None``.
+    gpx_route
+        The route reduced to turn points for a chartplotter: within a
+        quarter cell of ``route``, never over a cell the vehicle may not
+        enter.
     unknown
         Unknown obstacles, metres (empty when none).
     timings_s
@@ -163,6 +167,7 @@ class Mission:
     raw_spans: list[tuple[int, int]]
     raw_metrics: PathMetrics
     smoothing: SmoothStats | None
+    gpx_route: Points
     turn_radius_m: float
     unknown: BaseGeometry
     timings_s: dict[str, float]
@@ -277,6 +282,7 @@ def plan_mission(
     route, spans, stats = raw_route, raw_spans, None
     if params.smooth and params.planner in SMOOTHED:
         route, spans, stats = smooth_spans(raw_route, raw_spans, grid, radius)
+    gpx_route = simplify_clear(route, world.spec.resolution / 4.0, grid) if stats is not None else route
     timings["smooth"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -297,6 +303,7 @@ def plan_mission(
         raw_spans=raw_spans,
         raw_metrics=raw_metrics,
         smoothing=stats,
+        gpx_route=gpx_route,
         turn_radius_m=radius,
         unknown=unknown_geom,
         timings_s=timings,
@@ -351,8 +358,9 @@ def _route(sim: SimResult, grid: FollowGrid) -> tuple[Points, list[tuple[int, in
         if first > cursor:
             add(path[cursor:first])
         b = as_points(path[first : last + 1])
-        if not ev.bypass.turn_points:
-            b = simplify_clear(b, spec.resolution / 2.0, grid)
+        # Cell steps are simplified at half a cell; turn points (the forward
+        # path of the improved planner) only merged where nearly straight.
+        b = simplify_clear(b, spec.resolution / (8.0 if ev.bypass.turn_points else 2.0), grid)
         start = count - 1 if pieces and np.allclose(pieces[-1][-1], b[0]) else count
         add(b)
         spans.append((start, count - 1))

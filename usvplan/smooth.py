@@ -35,7 +35,10 @@ from usvplan.gridline import segment_clear_cells
 Points = npt.NDArray[np.float64]
 
 #: Degrees of turn per sample of a corner curve.
-DEG_PER_SAMPLE = 5.0
+DEG_PER_SAMPLE = 7.5
+#: Corners turning less than this are left as they are: a curve would add
+#: points and change nothing a vehicle could follow.
+MIN_TURN_DEG = 3.0
 
 
 def bernstein(n: int, i: int, k: npt.ArrayLike) -> npt.NDArray[np.float64]:
@@ -130,48 +133,53 @@ def smooth_spans(
     """
     s = grid.spec
     res = s.resolution
+    cells, rows, cols, west, north = grid.cells, s.rows, s.cols, s.west, s.north
     corner_at = np.zeros(len(route), dtype=bool)
     for a, b in spans:
         corner_at[max(a, 1) : min(b, len(route) - 2) + 1] = True
-    out: list[npt.NDArray[np.float64]] = [route[:1]]
+    pts_in = [(float(x), float(y)) for x, y in route]
+    out: list[tuple[float, float]] = [pts_in[0]]
     # Index, in the smoothed route, of the first and last point standing for each input point.
     first_of = np.zeros(len(route), dtype=np.int64)
     last_of = np.zeros(len(route), dtype=np.int64)
-    count = 1
     corners = relaxed = sharp = 0
     min_radius = math.inf
+    min_turn = math.radians(MIN_TURN_DEG)
     for i in range(1, len(route)):
-        v = route[i]
+        v = pts_in[i]
         if not corner_at[i] or i == len(route) - 1:
-            out.append(v[None, :])
-            first_of[i] = last_of[i] = count
-            count += 1
+            first_of[i] = last_of[i] = len(out)
+            out.append(v)
             continue
-        p, q = route[i - 1], route[i + 1]
+        p, q = pts_in[i - 1], pts_in[i + 1]
         l1, l2 = math.dist(p, v), math.dist(v, q)
         if l1 < 1e-9 or l2 < 1e-9:
-            out.append(v[None, :])
-            first_of[i] = last_of[i] = count
-            count += 1
+            first_of[i] = last_of[i] = len(out)
+            out.append(v)
             continue
-        u1 = (v - p) / l1
-        u2 = (q - v) / l2
-        turn = math.acos(max(-1.0, min(1.0, float(u1 @ u2))))
-        if turn < 1e-6:
-            out.append(v[None, :])
-            first_of[i] = last_of[i] = count
-            count += 1
+        u1 = ((v[0] - p[0]) / l1, (v[1] - p[1]) / l1)
+        u2 = ((q[0] - v[0]) / l2, (q[1] - v[1]) / l2)
+        turn = math.acos(max(-1.0, min(1.0, u1[0] * u2[0] + u1[1] * u2[1])))
+        if turn < min_turn:
+            first_of[i] = last_of[i] = len(out)
+            out.append(v)
             continue
         corners += 1
         cut = min(0.5 * l1, 0.5 * l2, max(cut_for_radius(radius_m, turn), res))
-        curve = None
+        n = max(2, int(math.ceil(math.degrees(turn) / DEG_PER_SAMPLE)) + 1)
+        curve: list[tuple[float, float]] | None = None
         for attempt in range(4):
-            a_pt, b_pt = v - cut * u1, v + cut * u2
-            n = max(3, int(math.ceil(math.degrees(turn) / DEG_PER_SAMPLE))) + 1
-            pts = de_casteljau(np.stack([a_pt, v, b_pt]), np.linspace(0.0, 1.0, n))
-            chain = np.vstack([out[-1][-1:], pts, q[None, :]])
+            ax, ay = v[0] - cut * u1[0], v[1] - cut * u1[1]
+            bx, by = v[0] + cut * u2[0], v[1] + cut * u2[1]
+            # The quadratic Bernstein-Bezier curve (A, V, B), de Casteljau in closed form.
+            pts = []
+            for k in range(n):
+                t = k / (n - 1)
+                w0, w1, w2 = (1 - t) * (1 - t), 2 * t * (1 - t), t * t
+                pts.append((w0 * ax + w1 * v[0] + w2 * bx, w0 * ay + w1 * v[1] + w2 * by))
+            chain = [out[-1]] + pts + [q]
             if all(
-                segment_clear_cells(grid.cells, s.rows, s.cols, s.west, s.north, res, tuple(chain[j]), tuple(chain[j + 1]))
+                segment_clear_cells(cells, rows, cols, west, north, res, chain[j], chain[j + 1])
                 for j in range(len(chain) - 1)
             ):
                 curve = pts
@@ -182,16 +190,14 @@ def smooth_spans(
         if curve is None:
             sharp += 1
             min_radius = 0.0
-            out.append(v[None, :])
-            first_of[i] = last_of[i] = count
-            count += 1
+            first_of[i] = last_of[i] = len(out)
+            out.append(v)
             continue
         min_radius = min(min_radius, apex_radius(cut, turn))
-        out.append(curve)
-        first_of[i] = count
-        last_of[i] = count + len(curve) - 1
-        count += len(curve)
-    smoothed = np.vstack(out)
+        first_of[i] = len(out)
+        out.extend(curve)
+        last_of[i] = len(out) - 1
+    smoothed = np.asarray(out, dtype=np.float64)
     keep = np.concatenate([[True], np.any(np.abs(np.diff(smoothed, axis=0)) > 1e-9, axis=1)])
     remap = np.cumsum(keep) - 1
     smoothed = smoothed[keep]

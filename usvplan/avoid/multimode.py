@@ -377,7 +377,8 @@ def forward_only(
     Returns
     -------
     path, violations
-        The forward path and the number of turns beyond the turn rate.
+        The forward path and the number of its corners that turn more than
+        the turn rate allows over the leg after them (or over 90 degrees).
     """
     if len(path) < 3:
         return path, 0
@@ -395,7 +396,6 @@ def forward_only(
     heading = math.radians(bearing_deg)
     out = [pts[0]]
     pos = pts[0]
-    violations = 0
     i = 0
     along = 4.0 * window_m
     radius = max(turn_radius_m, res)
@@ -405,27 +405,40 @@ def forward_only(
     final_course = math.atan2(fx, fy) if math.hypot(fx, fy) > 1e-9 else None
 
     def search(at: XY, head: float, i0: int) -> tuple[int, int]:
-        """Farthest path points ahead of ``i0`` reachable from ``at``: within the rate, and forward at all."""
-        best_rate = best_fwd = -1
+        """Farthest path points ahead of ``i0`` reachable from ``at``: within the rate, and forward at all.
+
+        Scans from the far end of the look-ahead back towards ``i0`` and
+        stops at the first point within the rate: the farthest forward one
+        is met on the way.
+        """
         px, py = at
-        j = i0 + 1
-        while j <= n and cum[j] - cum[i0] <= along + res:
+        j_max = i0 + 1
+        while j_max + 1 <= n and cum[j_max + 1] - cum[i0] <= along + res:
+            j_max += 1
+        best_rate = best_fwd = -1
+        for j in range(j_max, i0, -1):
             qx, qy = pts[j]
             d = math.hypot(qx - px, qy - py)
-            if 1e-9 < d <= window_m:
-                course = math.atan2(qx - px, qy - py)
-                turn = abs((course - head + math.pi) % (2 * math.pi) - math.pi)
-                if j == n and final_course is not None:
-                    onto = abs((final_course - course + math.pi) % (2 * math.pi) - math.pi)
-                    turn = max(turn, onto)
-                if turn <= math.pi / 2 + 1e-9 and clear((px, py), (qx, qy)):
+            if d <= 1e-9:
+                return j, j
+            if d > window_m:
+                continue
+            course = math.atan2(qx - px, qy - py)
+            turn = abs((course - head + math.pi) % (2 * math.pi) - math.pi)
+            if j == n and final_course is not None:
+                onto = abs((final_course - course + math.pi) % (2 * math.pi) - math.pi)
+                turn = max(turn, onto)
+            if turn > math.pi / 2 + 1e-9:
+                continue
+            limit = d / turn_radius_m if turn_radius_m > 0 else math.pi
+            if best_fwd < 0 or turn <= limit + 1e-9:
+                if not clear((px, py), (qx, qy)):
+                    continue
+                if best_fwd < 0:
                     best_fwd = j
-                    limit = d / turn_radius_m if turn_radius_m > 0 else math.pi
-                    if turn <= limit + 1e-9:
-                        best_rate = j
-            elif d <= 1e-9:
-                best_rate = best_fwd = j
-            j += 1
+                if turn <= limit + 1e-9:
+                    best_rate = j
+                    break
         return best_rate, best_fwd
 
     while i < n:
@@ -434,7 +447,6 @@ def forward_only(
             nxt = best_rate
         elif best_fwd > 0:
             nxt = best_fwd
-            violations += 1
         else:
             # Turn round where the way goes back, if the water allows and the
             # way on is then open.
@@ -448,7 +460,6 @@ def forward_only(
                     heading = back
                     continue
             nxt = i + 1
-            violations += 1
         px, py = pos
         qx, qy = pts[nxt]
         if math.hypot(qx - px, qy - py) > 1e-9:
@@ -456,7 +467,24 @@ def forward_only(
             out.append(pts[nxt])
         pos = pts[nxt]
         i = nxt
-    return out, violations
+    return out, _rate_violations(out, math.radians(bearing_deg), turn_radius_m)
+
+
+def _rate_violations(path: list[XY], heading: float, turn_radius_m: float) -> int:
+    """Corners turning more than the turn rate allows over the leg after them (and never over 90 degrees)."""
+    count = 0
+    prev = heading
+    for a, b in zip(path[:-1], path[1:]):
+        d = math.dist(a, b)
+        if d <= 1e-9:
+            continue
+        course = math.atan2(b[0] - a[0], b[1] - a[1])
+        turn = abs((course - prev + math.pi) % (2 * math.pi) - math.pi)
+        allowed = min(d / turn_radius_m if turn_radius_m > 0 else math.pi, math.pi / 2)
+        if turn > allowed + 1e-6:
+            count += 1
+        prev = course
+    return count
 
 
 def _u_turn(pos: XY, heading: float, radius: float, clear: Callable[[XY, XY], bool]) -> list[XY] | None:

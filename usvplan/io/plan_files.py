@@ -178,7 +178,7 @@ def write_mission_gpx(
     """Write the route (split for chartplotters), the CSP and end marks and the track as GPX 1.1."""
     m = mission
     crs = info.crs
-    route = [tuple(p) for p in _lonlat(m.route, crs).tolist()]
+    route = [tuple(p) for p in _lonlat(m.gpx_route, crs).tolist()]
     track = [tuple(p) for p in _lonlat(m.track, crs).tolist()]
     wpts = []
     if m.plan.csp is not None:
@@ -268,6 +268,7 @@ def report(mission: Mission, info: RunInfo, runtime_s: float, route_names: Seque
             **final["path"],
             "speed_m_s": _r(m.params.vehicle.speed_kn * KNOT_M_S, 4),
             "route_points": int(len(m.route)),
+            "gpx_route_points": int(len(m.gpx_route)),
             "gpx_routes": len(route_names),
             "gpx_route_names": _abridged(list(route_names)),
         },

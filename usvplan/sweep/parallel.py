@@ -26,7 +26,7 @@ from shapely.geometry.base import BaseGeometry
 from usvplan.avoid.base import FollowGrid, MLine, first_block, follow
 from usvplan.errors import PlanningError
 from usvplan.sweep.base import XY, Lane, Leg, SweepParams, SweepPlan
-from usvplan.world import GridWorld
+from usvplan.world import GridSpec, GridWorld
 
 
 def unit(bearing_deg: float) -> tuple[float, float]:
@@ -144,8 +144,13 @@ def parallel_track(area: BaseGeometry, world: GridWorld, params: SweepParams) ->
     pieces: list[_Piece] = []
     skipped: list[tuple[int, float, XY, XY, str]] = []
     bridged = split = 0
+    spec = world.spec
+    axis_aligned = abs(((base_bearing + 45.0) % 90.0) - 45.0) < 1e-9
     for line_no, off in enumerate(offsets, start=1):
         s = s_min + off
+        if axis_aligned:
+            s = _off_grid_line(s, nx, ny, spec)
+            off = s - s_min
         line = LineString([(s * nx + t_lo * ux, s * ny + t_lo * uy), (s * nx + t_hi * ux, s * ny + t_hi * uy)])
         coords = shapely.get_coordinates(line.intersection(area))
         if len(coords) < 2:
@@ -211,6 +216,21 @@ def parallel_track(area: BaseGeometry, world: GridWorld, params: SweepParams) ->
         bridged=bridged,
         split=split,
     )
+
+
+def _off_grid_line(s: float, nx: float, ny: float, spec: GridSpec) -> float:
+    """Move an axis-aligned lane off a grid line by two millionths of a cell.
+
+    A lane running exactly along a cell boundary is in two rows at once, and
+    rounding decides which one each computation sees.
+    """
+    x, y = s * nx, s * ny
+    res = spec.resolution
+    fx = ((x - spec.west) / res) % 1.0
+    fy = ((spec.north - y) / res) % 1.0
+    on_x = abs(nx) > 0.5 and min(fx, 1.0 - fx) < 1e-6
+    on_y = abs(ny) > 0.5 and min(fy, 1.0 - fy) < 1e-6
+    return s + 2e-6 * res if on_x or on_y else s
 
 
 def _runs(world: GridWorld, a: XY, b: XY, ta: float, tb: float) -> tuple[list[tuple[float, float]], str | None]:
