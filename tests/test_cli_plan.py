@@ -37,7 +37,7 @@ GEOD = Geod(ellps="WGS84")
 UTM51N = CRS.from_epsg(32651)
 TO_UTM = Transformer.from_crs(CRS.from_epsg(4326), UTM51N, always_xy=True)
 KNOT = 1852.0 / 3600.0
-OUTPUTS = ["report.json", "route.geojson", "route.gpx"]
+OUTPUTS = ["map.png", "report.json", "report.md", "route.geojson", "route.gpx"]
 
 
 def run(*args: str | os.PathLike[str]) -> int:

@@ -144,7 +144,9 @@ def _check_forward(m) -> None:  # type: ignore[no-untyped-def]
     route = m.raw_route
     for (a, b), ev in zip(m.raw_spans, m.sim.bypasses):
         resume = ev.bypass.resume_at
-        at_goal = resume is None or math.dist(resume, m.plan.legs[ev.leg].end) < 1e-3 or b + 1 >= len(route)
+        # Gap-filling legs are not in the plan: their goals are fill points.
+        goal = m.plan.legs[ev.leg].end if ev.leg < len(m.plan.legs) else None
+        at_goal = resume is None or goal is None or math.dist(resume, goal) < 1e-3 or b + 1 >= len(route)
         piece = route[max(a - 1, 0) : (b + 1 if at_goal else b + 2)]
         p = as_points(piece)
         if len(p) >= 3:

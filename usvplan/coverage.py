@@ -5,12 +5,12 @@ as sailed: D/2, half the track spacing, for the sensor's inner square
 (``swath``, the default), or the sensor's full range R (``disk``), inside
 the search area, on reachable water (connected to the area's sea).
 
-It is measured on the grid: the route is cut into segments, each segment's
-footprint (a capsule: the segment buffered by the radius) is rasterised,
-and a cell is searched when its centre is in one. Capsules are small and
-rasterio burns them all in one pass, so a 10,000 km route costs about as
-much as the grid, where buffering the route as one line would make GEOS
-union every overlap.
+It is measured on the grid: the route, thinned to a quarter cell, is cut
+into chunks of 32 points, each chunk's footprint (the chunk buffered by the
+radius) is rasterised, and a cell is searched when its centre is in one.
+Buffering the whole route as one line would make GEOS union every overlap
+of a 10,000 km route (40 s on the Dalian region); one capsule per segment
+would cost seconds in Python handing 70,000 polygons to rasterio.
 
 Probability of detection, from the coverage factor C = W / S (W the sweep
 width: the inner square's side R sqrt(2) for the swath footprint, 2 R for
@@ -29,7 +29,7 @@ import numpy.typing as npt
 import rasterio.features
 import shapely
 from scipy import ndimage
-from shapely.geometry import shape
+from shapely.geometry import LineString, shape
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.world import GridWorld
@@ -39,6 +39,7 @@ Points = npt.NDArray[np.float64]
 Footprint = Literal["swath", "disk"]
 
 _EIGHT = ndimage.generate_binary_structure(2, 2)
+_CHUNK = 32
 
 
 def footprint_radius(footprint: Footprint, spacing_m: float, sensor_range_m: float) -> float:
@@ -68,10 +69,18 @@ def searched_mask(world: GridWorld, route: Points, radius_m: float) -> Mask:
         return out
     if len(route) == 1:
         route = np.vstack([route, route])
-    segs = shapely.linestrings(np.stack([route[:-1], route[1:]], axis=1))
-    caps = shapely.buffer(segs, radius_m, quad_segs=8)
+    elif len(route) > 2:
+        # A quarter cell of thinning changes no cell centre's verdict by
+        # more than that, and the curves of a smoothed route are many points.
+        thin = shapely.simplify(LineString(route), world.spec.resolution / 4.0, preserve_topology=False)
+        route = np.asarray(thin.coords)
+    # The route in chunks of 32 points, each buffered as one line: GEOS
+    # unions a chunk's overlaps cheaply, and a few thousand polygons cross
+    # into rasterio far faster than one capsule per segment.
+    chunks = [LineString(route[i : i + _CHUNK + 1]) for i in range(0, len(route) - 1, _CHUNK)]
+    polys = shapely.buffer(np.asarray(chunks, dtype=object), radius_m, quad_segs=6)
     burned = rasterio.features.rasterize(
-        ((g, 1) for g in caps if g is not None and not g.is_empty),
+        ((g, 1) for g in polys if g is not None and not g.is_empty),
         out_shape=world.spec.shape,
         transform=world.spec.transform,
         fill=0,
@@ -163,33 +172,45 @@ def measure(
         A searched mask already computed for this route and radius.
     """
     radius = footprint_radius(footprint, spacing_m, sensor_range_m)
-    cell = world.spec.cell_area_m2
-    reach = world.sea & world.area_mask
-    s = searched if searched is not None else searched_mask(world, route, radius)
-    covered = reach & s
-    missed = reach & ~s
-    unreachable = world.free & world.area_mask & ~world.sea
-    labels, n = ndimage.label(missed, structure=_EIGHT)
+    spec = world.spec
+    cell = spec.cell_area_m2
+    s_full = searched if searched is not None else searched_mask(world, route, radius)
+    # Everything below happens inside the search area's bounding box.
+    rows = np.flatnonzero(world.area_mask.any(axis=1))
+    cols = np.flatnonzero(world.area_mask.any(axis=0))
+    win = (slice(int(rows[0]), int(rows[-1]) + 1), slice(int(cols[0]), int(cols[-1]) + 1))
+    area = world.area_mask[win]
+    reach = world.sea[win] & area
+    s = s_full[win]
+    covered_w = reach & s
+    missed_w = reach & ~s
+    unreachable = int(np.count_nonzero(world.free[win] & area & ~world.sea[win]))
+    labels, n = ndimage.label(missed_w, structure=_EIGHT)
     sizes = np.bincount(labels.ravel())[1:] * cell if n else np.empty(0)
     limit = min_missed_m2 if min_missed_m2 is not None else (radius * radius) / 4.0
     polys: list[BaseGeometry] = []
     big = np.flatnonzero(sizes >= limit) + 1 if n else np.empty(0, dtype=int)
     if len(big):
-        keep = np.isin(labels, big)
-        for geom, _ in rasterio.features.shapes(
-            keep.astype(np.uint8), mask=keep, transform=world.spec.transform, connectivity=8
-        ):
+        lut = np.zeros(n + 1, dtype=bool)
+        lut[big] = True
+        keep = lut[labels]
+        win_transform = spec.transform * spec.transform.translation(win[1].start, win[0].start)
+        for geom, _ in rasterio.features.shapes(keep.astype(np.uint8), mask=keep, transform=win_transform, connectivity=8):
             polys.append(shape(geom))
         polys.sort(key=lambda g: (-g.area, g.centroid.x, g.centroid.y))
+    covered = np.zeros(spec.shape, dtype=bool)
+    covered[win] = covered_w
+    missed = np.zeros(spec.shape, dtype=bool)
+    missed[win] = missed_w
     w = sweep_width(footprint, sensor_range_m)
     c = w / spacing_m
     return Coverage(
         footprint=footprint,
         radius_m=radius,
-        reachable_water_m2=float(reach.sum()) * cell,
-        covered_m2=float(covered.sum()) * cell,
-        missed_m2=float(missed.sum()) * cell,
-        unreachable_water_m2=float(unreachable.sum()) * cell,
+        reachable_water_m2=float(np.count_nonzero(reach)) * cell,
+        covered_m2=float(np.count_nonzero(covered_w)) * cell,
+        missed_m2=float(np.count_nonzero(missed_w)) * cell,
+        unreachable_water_m2=float(unreachable) * cell,
         missed_areas=polys,
         missed_count=int(len(big)),
         missed_count_all=int(n),

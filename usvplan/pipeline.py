@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -46,7 +47,9 @@ from usvplan.metrics import (
 )
 from usvplan.params import require_positive
 from usvplan.sensor import RangeSensor, SensorParams
-from usvplan.sim import SimResult, Vehicle, make_sim_world, simulate
+from usvplan.coverage import Coverage, Footprint, footprint_radius, measure, searched_mask
+from usvplan.fill import gap_targets
+from usvplan.sim import SimResult, Vehicle, make_sim_world, sail_on, simulate
 from usvplan.smooth import SmoothStats, smooth_spans
 from usvplan.sweep import Lane, Leg, SweepParams, SweepPlan, parallel_track
 from usvplan.world import GridWorld, ObstacleSet, edge_band
@@ -68,6 +71,14 @@ class MissionParams:
         Avoider name (``--planner``).
     smooth
         Smooth the improved planner's bypasses with Bezier curves.
+    fill
+        Sail gap-filling legs to missed patches of reachable water.
+    footprint
+        Coverage footprint: ``swath`` (D/2 either side of the route) or
+        ``disk`` (the sensor's range).
+    min_missed_m2
+        Missed patches smaller than this are neither filled nor drawn;
+        ``None`` for a quarter of a footprint-wide square.
     turn_radius_m
         Turning radius the smoothing aims for and the report checks,
         metres; ``None`` for the vehicle's (speed over turn rate).
@@ -81,6 +92,9 @@ class MissionParams:
     vehicle: Vehicle = field(default_factory=Vehicle)
     planner: str = "improved"
     smooth: bool = True
+    fill: bool = True
+    footprint: Footprint = "swath"
+    min_missed_m2: float | None = None
     turn_radius_m: float | None = None
     seed: int = 0
 
@@ -149,6 +163,12 @@ class Mission:
         The route reduced to turn points for a chartplotter: within a
         quarter cell of ``route``, never over a cell the vehicle may not
         enter.
+    coverage
+        Coverage of the final route.
+    coverage_before_fill
+        Coverage before gap-filling (``None`` when there was none).
+    fill_points
+        Gap-filling points sailed to.
     unknown
         Unknown obstacles, metres (empty when none).
     timings_s
@@ -168,6 +188,9 @@ class Mission:
     raw_metrics: PathMetrics
     smoothing: SmoothStats | None
     gpx_route: Points
+    coverage: Coverage
+    coverage_before_fill: Coverage | None
+    fill_points: list[tuple[float, float]]
     turn_radius_m: float
     unknown: BaseGeometry
     timings_s: dict[str, float]
@@ -229,6 +252,7 @@ def plan_mission(
     params: MissionParams,
     unknown: BaseGeometry | None = None,
     plan: SweepPlan | None = None,
+    progress: Callable[[str, int, int], None] | None = None,
 ) -> Mission:
     """Plan the sweep, sail it in simulation and measure the route.
 
@@ -244,6 +268,8 @@ def plan_mission(
         Obstacles on no chart, that only the sensor sees, metres.
     plan
         A pattern already laid, instead of the parallel track search.
+    progress
+        Called as ``progress(stage, done, total)`` while the simulation runs.
     """
     require_positive(params.sweep.spacing_m, "--spacing")
     timings: dict[str, float] = {}
@@ -269,7 +295,7 @@ def plan_mission(
     timings["true_world"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    sim = simulate(plan, sw, avoider)
+    sim = simulate(plan, sw, avoider, None if progress is None else (lambda d, n: progress("simulating", d, n)))
     timings["simulate"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -277,15 +303,59 @@ def plan_mission(
     track = _thin(as_points(sim.path), world.spec.resolution / 4.0)
     timings["route"] = time.perf_counter() - t
 
-    radius = params.turn_radius_m if params.turn_radius_m is not None else params.vehicle.turn_radius_m
+    radius_turn = params.turn_radius_m if params.turn_radius_m is not None else params.vehicle.turn_radius_m
     t = time.perf_counter()
     route, spans, stats = raw_route, raw_spans, None
     if params.smooth and params.planner in SMOOTHED:
-        route, spans, stats = smooth_spans(raw_route, raw_spans, grid, radius)
-    gpx_route = simplify_clear(route, world.spec.resolution / 4.0, grid) if stats is not None else route
+        route, spans, stats = smooth_spans(raw_route, raw_spans, grid, radius_turn)
     timings["smooth"] = time.perf_counter() - t
 
     t = time.perf_counter()
+    radius = footprint_radius(params.footprint, params.sweep.spacing_m, params.sensor.range_m)
+    searched = searched_mask(world, route, radius)
+    measure_args = (params.sweep.spacing_m, params.sensor.range_m, params.footprint, params.min_missed_m2)
+    cov = measure(world, route, *measure_args, searched=searched)
+    timings["coverage"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    cov_before: Coverage | None = None
+    fill_points: list[tuple[float, float]] = []
+    if params.fill and cov.missed_count:
+        limit = params.min_missed_m2 if params.min_missed_m2 is not None else radius * radius / 4.0
+        end = (float(route[-1, 0]), float(route[-1, 1]))
+        fill_points = gap_targets(world, sw.reachable, searched, radius, limit, end)
+        if fill_points:
+            cov_before = cov
+            n_old, spans_old = len(sim.path), len(sim.bypass_spans)
+            sim = sail_on(sim, sw, avoider, fill_points)
+            extra = SimResult(
+                path=sim.path[n_old - 1 :],
+                bypass_spans=[(a - n_old + 1, b - n_old + 1) for a, b in sim.bypass_spans[spans_old:]],
+                bypasses=sim.bypasses[spans_old:],
+                legs=[],
+                start=sim.path[n_old - 1],
+            )
+            extra_raw, extra_spans = _route(extra, grid)
+            extra_route, extra_sm_spans = extra_raw, extra_spans
+            if stats is not None:
+                extra_route, extra_sm_spans, more = smooth_spans(extra_raw, extra_spans, grid, radius_turn)
+                stats = SmoothStats(
+                    corners=stats.corners + more.corners,
+                    relaxed=stats.relaxed + more.relaxed,
+                    sharp=stats.sharp + more.sharp,
+                    min_radius_m=min(stats.min_radius_m, more.min_radius_m),
+                )
+            raw_spans = raw_spans + [(a + len(raw_route) - 1, b + len(raw_route) - 1) for a, b in extra_spans]
+            raw_route = np.vstack([raw_route, extra_raw[1:]])
+            spans = spans + [(a + len(route) - 1, b + len(route) - 1) for a, b in extra_sm_spans]
+            route = np.vstack([route, extra_route[1:]])
+            track = _thin(as_points(sim.path), world.spec.resolution / 4.0)
+            searched |= searched_mask(world, extra_route, radius)
+            cov = measure(world, route, *measure_args, searched=searched)
+    timings["fill"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    gpx_route = simplify_clear(route, world.spec.resolution / 4.0, grid) if stats is not None else route
     unknown_geom = unknown if unknown is not None else GeometryCollection()
     raw_metrics = _metrics(raw_route, raw_spans, sim, world, area, unknown_geom, params)
     metrics = raw_metrics if stats is None else _metrics(route, spans, sim, world, area, unknown_geom, params)
@@ -304,7 +374,10 @@ def plan_mission(
         raw_metrics=raw_metrics,
         smoothing=stats,
         gpx_route=gpx_route,
-        turn_radius_m=radius,
+        coverage=cov,
+        coverage_before_fill=cov_before,
+        fill_points=fill_points,
+        turn_radius_m=radius_turn,
         unknown=unknown_geom,
         timings_s=timings,
     )

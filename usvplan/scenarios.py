@@ -81,6 +81,8 @@ class PaperWorld:
             vehicle=Vehicle(speed_kn=1.0, turn_rate_deg_s=15.0),
             planner=planner,
             smooth=smooth,
+            # The paper's comparison sails the M-line alone: no gap-filling.
+            fill=False,
         )
 
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -263,12 +264,15 @@ def _in_reachable(sw: SimWorld, p: XY) -> bool:
     return bool(s.contains_rc(r, c)) and bool(sw.reachable[int(r), int(c)])
 
 
-def simulate(plan: SweepPlan, sw: SimWorld, avoider: Avoider) -> SimResult:
+def simulate(
+    plan: SweepPlan, sw: SimWorld, avoider: Avoider, progress: Callable[[int, int], None] | None = None
+) -> SimResult:
     """Sail the pattern's legs with ``avoider`` going round what lies across them.
 
     Lanes are sailed on their own line between their first and last points
     in water the vehicle can reach; transits run from wherever the vehicle
-    is to the next lane's start.
+    is to the next lane's start. ``progress(done, total)`` is called after
+    each leg.
     """
     legs = list(plan.legs)
     records: list[LegRecord] = []
@@ -292,6 +296,8 @@ def simulate(plan: SweepPlan, sw: SimWorld, avoider: Avoider) -> SimResult:
     bypass_spans: list[tuple[int, int]] = []
     events: list[BypassEvent] = []
     for k, leg in enumerate(legs):
+        if progress is not None:
+            progress(k, len(legs))
         if leg.kind == "lane":
             span = spans[k]
             if span is None:
@@ -398,3 +404,25 @@ def _sail(
             return None, resume
         cur = resume
     return "no progress along the M-line", cur
+
+
+def sail_on(sim: SimResult, sw: SimWorld, avoider: Avoider, targets: list[XY]) -> SimResult:
+    """Sail on from the end of ``sim`` to each of ``targets`` in turn (gap-filling legs).
+
+    Each leg is a transit M-line from wherever the vehicle is; obstacles are
+    gone round by ``avoider`` as on the pattern. Targets the vehicle cannot
+    reach are skipped.
+    """
+    path = list(sim.path)
+    spans = list(sim.bypass_spans)
+    events = list(sim.bypasses)
+    records = list(sim.legs)
+    pos = path[-1]
+    base = len(records)
+    for k, target in enumerate(targets):
+        if not _in_reachable(sw, target):
+            records.append(LegRecord(base + k, "transit", None, "skipped", "gap-filling point out of reach"))
+            continue
+        status, pos = _sail(sw, avoider, MLine(pos, target), pos, base + k, None, path, spans, events)
+        records.append(LegRecord(base + k, "transit", None, "sailed" if status is None else "stopped", status))
+    return SimResult(path=path, bypass_spans=spans, bypasses=events, legs=records, start=sim.start)

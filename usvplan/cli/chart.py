@@ -9,8 +9,9 @@ from typing import Annotated
 
 import typer
 
-from usvplan.cli import app, echo_err
+from usvplan.cli import app
 from usvplan.cli import options as o
+from usvplan.cli.messages import Messages
 from usvplan.errors import ParameterError
 from usvplan.io.atomic import OutputSet
 from usvplan.io.gridfile import write_grid_png, write_grid_tiff
@@ -73,6 +74,8 @@ def chart_command(
     hazard_radius: o.HazardRadius = 10.0,
     no_structures: o.NoStructures = False,
     overwrite: o.Overwrite = False,
+    quiet: o.Quiet = False,
+    verbose: o.Verbose = False,
 ) -> None:
     """Rasterise charts into the binary grid world around a search area.
 
@@ -97,27 +100,29 @@ def chart_command(
         crs=crs,
         area_crs=area_crs,
     )
-    loaded = load_world(request)
+    say = Messages(quiet=quiet, verbose=verbose)
+    with say.status("reading and rasterising the charts"):
+        loaded = load_world(request)
     for c in loaded.charts:
-        echo_err(f"usvplan: {c.source}: {c.description}")
+        say.info(f"{c.source}: {c.description}")
     with outputs.transaction():
         write_grid_tiff(outputs.stage(output), loaded.world, grid)
         if png is not None:
             write_grid_png(outputs.stage(png), loaded.world)
-    _print_stats(loaded.world, as_json)
+    _print_stats(loaded.world, as_json, say)
 
 
-def _print_stats(world: GridWorld, as_json: bool) -> None:
+def _print_stats(world: GridWorld, as_json: bool, say: Messages) -> None:
     s = world.stats()
     km2 = 1e-6
-    echo_err(f"cells               {s.cells} ({s.cols} x {s.rows} at {s.resolution_m:g} m, {s.crs})")
-    echo_err(f"area_km2            {s.area_m2 * km2:.3f}")
-    echo_err(f"water_km2           {s.water_m2 * km2:.3f}")
-    echo_err(f"land_km2            {s.land_m2 * km2:.3f}")
+    say.figures(f"cells               {s.cells} ({s.cols} x {s.rows} at {s.resolution_m:g} m, {s.crs})")
+    say.figures(f"area_km2            {s.area_m2 * km2:.3f}")
+    say.figures(f"water_km2           {s.water_m2 * km2:.3f}")
+    say.figures(f"land_km2            {s.land_m2 * km2:.3f}")
     if s.nodata_m2:
-        echo_err(f"nodata_km2          {s.nodata_m2 * km2:.3f}")
-    echo_err(f"reachable_water_km2 {s.reachable_water_m2 * km2:.3f}")
-    echo_err(f"navigable_water_km2 {s.navigable_water_m2 * km2:.3f} (safety {s.safety_m:g} m)")
+        say.figures(f"nodata_km2          {s.nodata_m2 * km2:.3f}")
+    say.figures(f"reachable_water_km2 {s.reachable_water_m2 * km2:.3f}")
+    say.figures(f"navigable_water_km2 {s.navigable_water_m2 * km2:.3f} (safety {s.safety_m:g} m)")
     if as_json:
         json.dump(s.as_dict(), sys.stdout, indent=2, sort_keys=True)
         sys.stdout.write("\n")

@@ -196,6 +196,9 @@ Overwrite = Annotated[
     bool, typer.Option("--overwrite", help="Replace existing output files.", rich_help_panel=OUTPUT)
 ]
 
+Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but errors.", rich_help_panel=OUTPUT)]
+Verbose = Annotated[bool, typer.Option("--verbose", "-v", help="Print more: stage times, each obstacle met.", rich_help_panel=OUTPUT)]
+
 DEFAULT_RESOLUTION_M = 10.0
 DEFAULT_SAFETY_M = 20.0
 DEFAULT_SENSOR_RANGE_M = 200.0

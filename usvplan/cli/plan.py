@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
+import os
 import sys
 import time
 import warnings
@@ -16,11 +17,14 @@ from shapely.geometry import Point
 from usvplan.avoid import PLANNERS
 from usvplan.cli import app, echo_err
 from usvplan.cli import options as o
-from usvplan.errors import ParameterError, UsvplanWarning
+from usvplan.cli.messages import Messages
+from usvplan.errors import EXIT_COVERAGE, ParameterError, UsvplanWarning
 from usvplan.io.atomic import OutputSet
 from usvplan.io.crs import WGS84, grid_bearing_of_true_north, to_crs
 from usvplan.io.inputs import WorldRequest, load_world
+from usvplan.io.mapplot import write_map
 from usvplan.io.plan_files import RunInfo, report, write_mission_geojson, write_mission_gpx, write_report
+from usvplan.io.report_md import write_report_md
 from usvplan.io.vector import read_obstacle_polygons
 from usvplan.params import require_positive
 from usvplan.pipeline import Mission, MissionParams, plan_mission
@@ -125,6 +129,30 @@ def plan_command(
             rich_help_panel=VEHICLE,
         ),
     ] = None,
+    footprint: Annotated[
+        str,
+        typer.Option(
+            "--footprint",
+            metavar="swath|disk",
+            help="Coverage footprint: swath (D/2 either side of the route, the sensor's inner square) "
+            "or disk (the sensor's full range R).",
+            rich_help_panel=PLAN,
+        ),
+    ] = "swath",
+    no_fill: Annotated[
+        bool,
+        typer.Option("--no-fill", help="Do not sail gap-filling legs to water the pattern missed.", rich_help_panel=PLAN),
+    ] = False,
+    min_coverage: Annotated[
+        float | None,
+        typer.Option(
+            "--min-coverage",
+            metavar="PCT",
+            help="Exit with status 3 when the plan covers less than PCT percent of the reachable water "
+            "(the files are still written).",
+            rich_help_panel=PLAN,
+        ),
+    ] = None,
     seed: Annotated[
         int, typer.Option("--seed", metavar="N", help="Seed for planners that draw random numbers.", rich_help_panel=PLAN)
     ] = 0,
@@ -159,6 +187,9 @@ def plan_command(
             rich_help_panel=o.OUTPUT,
         ),
     ] = 250,
+    no_map: Annotated[
+        bool, typer.Option("--no-map", help="Do not draw map.png.", rich_help_panel=o.OUTPUT)
+    ] = False,
     start_time: Annotated[
         str | None,
         typer.Option(
@@ -190,14 +221,21 @@ def plan_command(
     hazard_radius: o.HazardRadius = 10.0,
     no_structures: o.NoStructures = False,
     overwrite: o.Overwrite = False,
+    quiet: o.Quiet = False,
+    verbose: o.Verbose = False,
 ) -> None:
     """Plan a parallel track search over AREA and sail it in simulation.
 
     Lays the lanes, simulates the vehicle with its range sensor going round
-    what lies across them, and writes the route as GeoJSON and GPX with a
-    report.
+    what lies across them, fills the gaps, and writes the route as GeoJSON
+    and GPX with a report (JSON and Markdown) and a map.
     """
     t0 = time.perf_counter()
+    say = Messages(quiet=quiet, verbose=verbose)
+    if footprint not in ("swath", "disk"):
+        raise ParameterError(f"--footprint must be swath or disk, not {footprint!r}")
+    if min_coverage is not None and not (0.0 <= min_coverage <= 100.0):
+        raise ParameterError(f"--min-coverage must be a percentage from 0 to 100, not {min_coverage:g}")
     if out is None and output is None:
         raise ParameterError("give --out DIR for the files, or -o - for GeoJSON on stdout")
     if planner not in PLANNERS:
@@ -215,7 +253,8 @@ def plan_command(
     outputs = OutputSet(overwrite=overwrite, create_dirs=True)
     targets: dict[str, Path] = {}
     if out is not None:
-        for name in ("route.geojson", "route.gpx", "report.json"):
+        names = ["route.geojson", "route.gpx", "report.json", "report.md"] + ([] if no_map else ["map.png"])
+        for name in names:
             targets[name] = outputs.check(out / name)
     to_stdout = output == "-"
     if output is not None and not to_stdout:
@@ -232,7 +271,8 @@ def plan_command(
     )
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", UsvplanWarning)
-        loaded = load_world(request)
+        with say.status("reading and rasterising the charts"):
+            loaded = load_world(request)
         window = loaded.spec.bounds
         unknown_geom = read_obstacle_polygons(unknown, loaded.crs, window) if unknown is not None else None
         start_xy = None
@@ -251,13 +291,16 @@ def plan_command(
             vehicle=vehicle,
             planner=planner,
             smooth=not no_smooth,
+            fill=not no_fill,
+            footprint=footprint,  # type: ignore[arg-type]  # checked above
             turn_radius_m=turn_radius,
             seed=seed,
         )
-        mission = plan_mission(loaded.world, loaded.area_local, params, unknown_geom)
+        with say.progress("planning") as progress:
+            mission = plan_mission(loaded.world, loaded.area_local, params, unknown_geom, progress=progress)
     notes = []
     for w in caught:
-        echo_err(f"usvplan: warning: {w.message}")
+        say.warn(str(w.message))
         notes.append(str(w.message))
     info = RunInfo(
         area=loaded.area_input.source,
@@ -268,7 +311,9 @@ def plan_command(
         warnings=tuple(notes) + _mission_warnings(mission),
     )
     for line in info.warnings[len(notes):]:
-        echo_err(f"usvplan: warning: {line}")
+        say.warn(line)
+    for c in loaded.charts:
+        say.detail(f"{c.source}: {c.description}")
     with outputs.transaction():
         route_names: list[str] = []
         if "route.gpx" in targets:
@@ -279,12 +324,29 @@ def plan_command(
             write_mission_geojson(outputs.stage(targets["route.geojson"]), mission, loaded.crs)
         if "-o" in targets:
             write_mission_geojson(outputs.stage(targets["-o"]), mission, loaded.crs)
+        data = report(mission, info, time.perf_counter() - t0, route_names)
         if "report.json" in targets:
-            write_report(outputs.stage(targets["report.json"]), report(mission, info, time.perf_counter() - t0, route_names))
+            write_report(outputs.stage(targets["report.json"]), data)
+        if "report.md" in targets:
+            write_report_md(outputs.stage(targets["report.md"]), data)
+        if "map.png" in targets:
+            title = (
+                f"{os.path.basename(loaded.area_input.source)}: {planner}, "
+                f"coverage {mission.coverage.percent:.2f} %, route {mission.metrics.length_m / 1000:.1f} km"
+            )
+            write_map(outputs.stage(targets["map.png"]), mission, title)
     if to_stdout:
         write_mission_geojson(sys.stdout, mission, loaded.crs)
         sys.stdout.flush()
-    _summary(mission, targets)
+    _summary(mission, targets, say)
+    for stage, secs in mission.timings_s.items():
+        say.detail(f"{stage}: {secs:.2f} s")
+    if min_coverage is not None and mission.coverage.percent < min_coverage:
+        echo_err(
+            f"usvplan: coverage {mission.coverage.percent:.2f} % is below --min-coverage {min_coverage:g} % "
+            "(the files are written)"
+        )
+        raise typer.Exit(EXIT_COVERAGE)
 
 
 def _mission_warnings(m: Mission) -> tuple[str, ...]:
@@ -300,15 +362,22 @@ def _mission_warnings(m: Mission) -> tuple[str, ...]:
     return tuple(out)
 
 
-def _summary(m: Mission, targets: dict[str, Path]) -> None:
+def _summary(m: Mission, targets: dict[str, Path], say: Messages) -> None:
     mt = m.metrics
     km = mt.length_m / 1000.0
     hours = mt.duration_s / 3600.0
-    echo_err(
-        f"usvplan: {len(m.plan.sailed_lanes)} of {len(m.plan.lanes)} lanes, S {m.plan.spacing_m:g} m, "
+    cov = m.coverage
+    say.info(
+        f"{len(m.plan.sailed_lanes)} of {len(m.plan.lanes)} lanes, S {m.plan.spacing_m:g} m, "
         f"course {m.plan.bearing_deg:.1f} deg true; route {km:.2f} km, {hours:.2f} h at {m.params.vehicle.speed_kn:g} kn; "
         f"{mt.hit_points} obstacles met, bypasses {mt.bypass_length_m / 1000.0:.2f} km; "
-        f"min clearance {mt.clearance.min_m:.1f} m"
+        f"min clearance {mt.clearance.min_m:.1f} m; coverage {cov.percent:.2f} % of "
+        f"{cov.reachable_water_m2 / 1e6:.2f} km2 reachable water (POD {100 * cov.pod_ideal:.0f} % ideal)"
     )
+    for e in m.sim.bypasses:
+        say.detail(
+            f"obstacle at {e.hit[0]:.0f} {e.hit[1]:.0f}: mode {e.bypass.mode} {e.bypass.side}, "
+            f"{e.bypass.length_m:.0f} m, {e.bypass.outcome}"
+        )
     for name, path in targets.items():
-        echo_err(f"usvplan: wrote {path}")
+        say.info(f"wrote {path}")

@@ -27,6 +27,7 @@ from usvplan import __version__
 from usvplan.io.crs import WGS84, crs_label, to_crs, transformer
 from usvplan.io.geojson import STYLE, dumps, feature_collection
 from usvplan.io.gpx import GpxWaypoint, write_gpx
+from usvplan.coverage import Coverage
 from usvplan.pipeline import Mission, PathMetrics
 from usvplan.sim import KNOT_M_S
 
@@ -141,6 +142,13 @@ def mission_features(mission: Mission, crs: CRS) -> dict[str, Any]:
         feats.append((Point(_lonlat([m.plan.csp], crs)[0]), {"kind": "csp", "name": "CSP", **STYLE["csp"]}))
     if len(m.route):
         feats.append((Point(_lonlat([m.route[-1]], crs)[0]), {"kind": "end", "name": "END", **STYLE["end"]}))
+    for k, poly in enumerate(m.coverage.missed_areas, start=1):
+        feats.append(
+            (
+                to_crs(poly, crs, WGS84),
+                {"kind": "missed_area", "number": k, "area_m2": _r(poly.area), **STYLE["missed_area"]},
+            )
+        )
     for k, ev in enumerate(m.sim.bypasses, start=1):
         bp = ev.bypass
         common = {
@@ -264,6 +272,7 @@ def report(mission: Mission, info: RunInfo, runtime_s: float, route_names: Seque
             "seed": m.params.seed,
         },
         "grid": {k: v for k, v in stats.as_dict().items() if k not in ("crs", "safety_m", "resolution_m")},
+        "csp": _pt(plan.csp, crs),
         "path": {
             **final["path"],
             "speed_m_s": _r(m.params.vehicle.speed_kn * KNOT_M_S, 4),
@@ -295,9 +304,42 @@ def report(mission: Mission, info: RunInfo, runtime_s: float, route_names: Seque
             "legs_not_fully_sailed": legs,
             "planned_length_m": _r(sum(lane.length_m for lane in plan.lanes)),
         },
+        "coverage": coverage_dict(m.coverage, m.coverage_before_fill, len(m.fill_points)),
         "bypasses": bypasses,
         "warnings": list(info.warnings),
         "runtime_s": {k: round(v, 3) for k, v in {"total": runtime_s, **m.timings_s}.items()},
+    }
+
+
+def coverage_dict(cov: Coverage, before: Coverage | None, fill_points: int) -> dict[str, Any]:
+    """The report's ``coverage`` section."""
+
+    def one(c: Coverage) -> dict[str, Any]:
+        return {
+            "percent": _r(c.percent, 3),
+            "reachable_water_m2": _r(c.reachable_water_m2),
+            "covered_m2": _r(c.covered_m2),
+            "missed_m2": _r(c.missed_m2),
+            "unreachable_water_m2": _r(c.unreachable_water_m2),
+            "missed_areas": {"count": c.missed_count, "largest_m2": _r(c.missed_largest_m2), "patches_any_size": c.missed_count_all},
+        }
+
+    return {
+        **one(cov),
+        "footprint": cov.footprint,
+        "footprint_radius_m": _r(cov.radius_m, 3),
+        "iamsar": {
+            "sweep_width_m": _r(cov.sweep_width_m, 3),
+            "track_spacing_m": _r(cov.spacing_m, 3),
+            "coverage_factor": _r(cov.coverage_factor, 4),
+            "pod_inverse_cube": _r(cov.pod_ideal, 4),
+            "pod_random_search": _r(cov.pod_random, 4),
+            "pod_curves": {
+                "pod_inverse_cube": "ideal, erf(sqrt(pi)/2 C)",
+                "pod_random_search": "random search, 1 - exp(-C)",
+            },
+        },
+        "gap_filling": {"points": fill_points, "before": one(before) if before is not None else None},
     }
 
 

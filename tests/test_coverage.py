@@ -1,0 +1,113 @@
+"""Coverage: measured on a world worked out by hand, against a vector recomputation, and the goal."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+import geopandas as gpd
+import numpy as np
+import pytest
+import shapely
+from pyproj import Transformer
+from shapely.geometry import LineString, box, shape
+
+from usvplan.cli import main
+from usvplan.coverage import measure, pod_inverse_cube, pod_random
+from usvplan.io.inputs import WorldRequest, load_world
+from usvplan.params import ChartOptions, EncOptions, GridParams
+from usvplan.pipeline import MissionParams, plan_mission
+from usvplan.sensor import SensorParams
+from usvplan.sweep import SweepParams
+
+
+def test_coverage_of_a_rectangle_with_an_island_by_hand(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    # 1000 x 600 m of water, a 100 x 100 m island in the middle; one route
+    # along y = 300 beyond both ends; footprint D/2 = 150 m (D = 300 m).
+    island = box(450, 250, 550, 350)
+    w = tiny_world(area=box(0, 0, 1000, 600), obstacles=[island], resolution=1.0, margin=200.0, safety=0.0)
+    route = np.array([[-150.0, 300.0], [1150.0, 300.0]])
+    cov = measure(w, route, spacing_m=300.0, sensor_range_m=300.0 / math.sqrt(2.0))
+    water = 1000 * 600 - 100 * 100
+    covered = 1000 * 300 - 100 * 100  # the band y 150..450, less the island inside it
+    assert cov.reachable_water_m2 == pytest.approx(water)
+    assert cov.covered_m2 == pytest.approx(covered)
+    assert cov.percent == pytest.approx(100.0 * covered / water, abs=0.1)
+    assert cov.missed_m2 == pytest.approx(water - covered)
+    # Two missed strips (north and south of the band), both drawn.
+    assert cov.missed_count == 2 and len(cov.missed_areas) == 2
+    assert sum(p.area for p in cov.missed_areas) == pytest.approx(water - covered)
+    # The disk footprint (R) reaches 212 m either side.
+    disk = measure(w, route, spacing_m=300.0, sensor_range_m=300.0 / math.sqrt(2.0), footprint="disk")
+    r = 300.0 / math.sqrt(2.0)
+    assert disk.covered_m2 == pytest.approx(1000 * 2 * r - 100 * 100, rel=0.002)
+
+
+def test_iamsar_figures() -> None:
+    assert pod_inverse_cube(1.0) == pytest.approx(math.erf(math.sqrt(math.pi) / 2.0))
+    assert pod_inverse_cube(1.0) == pytest.approx(0.7899, abs=1e-4)
+    assert pod_random(1.0) == pytest.approx(1.0 - math.exp(-1.0))
+    assert pod_inverse_cube(2.0) > pod_random(2.0) > pod_random(0.5)
+
+
+def test_report_agrees_with_a_recomputation_from_the_geojson(sample: Path, tmp_path: Path) -> None:
+    area = sample / "dalian/dalian_bay_search.geojson"
+    chart = sample / "dalian/dalian_bay_gshhs_f.gpkg"
+    assert main(["plan", str(area), "--chart", str(chart), "--spacing", "283", "--out", str(tmp_path), "-q", "--no-map"]) == 0
+    rep = json.loads((tmp_path / "report.json").read_text())
+    fc = json.loads((tmp_path / "route.geojson").read_text())
+    (route,) = [f for f in fc["features"] if f["properties"]["kind"] == "route"]
+    to_utm = Transformer.from_crs(4326, 32651, always_xy=True)
+    xy = np.array([to_utm.transform(*c) for c in route["geometry"]["coordinates"]])
+    area_utm = gpd.read_file(area).to_crs(32651).union_all()
+    land = gpd.read_file(chart, layer="land").to_crs(32651).union_all()
+    water = area_utm.difference(land)
+    searched = LineString(xy).buffer(283.0 / 2.0).intersection(water)
+    percent = 100.0 * searched.area / water.area
+    assert rep["coverage"]["percent"] == pytest.approx(percent, abs=0.5)
+    assert rep["coverage"]["reachable_water_m2"] == pytest.approx(water.area, rel=0.01)
+    assert rep["coverage"]["iamsar"]["coverage_factor"] == pytest.approx(200 * math.sqrt(2) / 283.0, rel=1e-3)
+
+
+SAMPLE_WORLDS = [
+    ("dalian/dalian_bay_search.geojson", "dalian/dalian_bay_gshhs_f.gpkg", 10.0, 20.0, 200.0, ChartOptions()),
+    ("dalian/dalian_paper_area.geojson", "dalian/dalian_bay_gshhs_f.gpkg", 10.0, 20.0, 200.0, ChartOptions()),
+    ("dalian/dalian_search_box.geojson", "dalian/dalian_gshhs_f_land.geojson", 10.0, 20.0, 200.0, ChartOptions()),
+    ("enc/annapolis_search.geojson", "enc/US5MD1MC/US5MD1MC.000", 10.0, 20.0, 200.0, ChartOptions(enc=EncOptions(min_depth_m=0.5))),
+    ("rnc/noaa_19347/manele_bay_water.geojson", "rnc/noaa_19347/19347_2.KAP", 2.0, 5.0, 50.0, ChartOptions()),
+    ("rnc/noaa_19351/kaumalapau_harbor_water.geojson", "rnc/noaa_19351/19351_2.KAP", 2.0, 5.0, 50.0, ChartOptions()),
+]
+
+
+@pytest.mark.parametrize(("area", "chart", "res", "safety", "sensor", "opts"), SAMPLE_WORLDS)
+def test_improved_planner_covers_99_percent_of_every_sample_world(
+    sample: Path, area: str, chart: str, res: float, safety: float, sensor: float, opts: ChartOptions
+) -> None:
+    lw = load_world(
+        WorldRequest(area=str(sample / area), charts=(str(sample / chart),), chart_options=opts,
+                     grid=GridParams(res, sensor + safety), safety_m=safety)
+    )
+    m = plan_mission(
+        lw.world, lw.area_local,
+        MissionParams(sweep=SweepParams(spacing_m=sensor * math.sqrt(2)), sensor=SensorParams(range_m=sensor)),
+    )
+    assert m.coverage.percent >= 99.0
+    if m.coverage_before_fill is not None:
+        assert m.coverage.percent >= m.coverage_before_fill.percent
+
+
+def test_gap_filling_searches_what_the_pattern_missed(sample: Path) -> None:
+    lw = load_world(
+        WorldRequest(area=str(sample / "enc/annapolis_search.geojson"), charts=(str(sample / "enc/US5MD1MC/US5MD1MC.000"),),
+                     chart_options=ChartOptions(enc=EncOptions(min_depth_m=0.5)), grid=GridParams(10, 220))
+    )
+    params = MissionParams(sweep=SweepParams(spacing_m=283.0))
+    filled = plan_mission(lw.world, lw.area_local, params)
+    plain = plan_mission(lw.world, lw.area_local, MissionParams(sweep=SweepParams(spacing_m=283.0), fill=False))
+    assert plain.coverage.percent < 99.0 < filled.coverage.percent
+    assert filled.coverage_before_fill is not None
+    assert filled.coverage_before_fill.percent == pytest.approx(plain.coverage.percent)
+    assert len(filled.fill_points) > 0
+    assert filled.metrics.length_m > plain.metrics.length_m

@@ -1,0 +1,114 @@
+"""Gap-filling: points to sail to so that water the pattern missed is searched.
+
+Bypasses can leave pockets unsearched: behind a long obstacle, up a narrow
+bay, between a coast and the lane trimmed short of it. For each missed
+patch of reachable water at least a minimum size, nearest first from where
+the vehicle is, this picks the patch's deepest point (the farthest from
+searched water), then the nearest cell the vehicle can reach within the
+footprint's radius of it, and takes that as a point to sail to; the disk of
+the footprint round it counts as searched, and the patch is visited again
+until what is left of it is smaller than the minimum or out of reach.
+
+The points are sailed as transits by the mission's avoider
+(:func:`usvplan.sim.sail_on`), and coverage is measured again on the route
+actually sailed, transits included.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+from scipy import ndimage
+
+from usvplan.world import GridWorld
+
+Mask = npt.NDArray[np.bool_]
+XY = tuple[float, float]
+
+_EIGHT = ndimage.generate_binary_structure(2, 2)
+
+
+def gap_targets(
+    world: GridWorld,
+    reachable: Mask,
+    searched: Mask,
+    radius_m: float,
+    min_area_m2: float,
+    start: XY,
+    max_points: int = 400,
+) -> list[XY]:
+    """Points to sail to, in order, to search the missed patches.
+
+    Parameters
+    ----------
+    world
+        The grid world.
+    reachable
+        Cells the vehicle can reach (its follow grid's component).
+    searched
+        Cells already searched.
+    radius_m
+        The footprint's radius, metres.
+    min_area_m2
+        Patches (and leftovers) smaller than this are let be.
+    start
+        Where the vehicle is, metres.
+    max_points
+        At most this many points.
+    """
+    spec = world.spec
+    res = spec.resolution
+    missed = world.sea & world.area_mask & ~searched
+    labels, n = ndimage.label(missed, structure=_EIGHT)
+    if n == 0:
+        return []
+    cell = spec.cell_area_m2
+    sizes = np.bincount(labels.ravel()) * cell
+    slices = ndimage.find_objects(labels)
+    todo = [k for k in range(1, n + 1) if sizes[k] >= min_area_m2]
+    pad = int(math.ceil(radius_m / res)) + 2
+    out: list[XY] = []
+    pos = start
+    while todo and len(out) < max_points:
+        # The nearest patch to where the vehicle is.
+        def dist(k: int) -> float:
+            sl = slices[k - 1]
+            assert sl is not None
+            r = (sl[0].start + sl[0].stop) / 2.0
+            c = (sl[1].start + sl[1].stop) / 2.0
+            x, y = spec.xy(r, c)
+            return math.hypot(float(x) - pos[0], float(y) - pos[1])
+
+        k = min(todo, key=lambda j: (dist(j), j))
+        todo.remove(k)
+        sl = slices[k - 1]
+        assert sl is not None
+        r0, r1 = max(sl[0].start - pad, 0), min(sl[0].stop + pad, spec.rows)
+        c0, c1 = max(sl[1].start - pad, 0), min(sl[1].stop + pad, spec.cols)
+        left = labels[r0:r1, c0:c1] == k
+        reach = reachable[r0:r1, c0:c1]
+        if not reach.any():
+            continue
+        # Nearest reachable cell to every cell of the crop.
+        dreach, (ir, ic) = ndimage.distance_transform_edt(~reach, sampling=res, return_indices=True)
+        rr, cc = np.indices(left.shape)
+        while left.sum() * cell >= min_area_m2 and len(out) < max_points:
+            depth = ndimage.distance_transform_edt(left, sampling=res)
+            m = int(np.argmax(depth))
+            mr, mc = divmod(m, left.shape[1])
+            if dreach[mr, mc] > radius_m:
+                # The deepest point cannot be searched from water the vehicle
+                # reaches: let the patch be.
+                break
+            tr, tc = int(ir[mr, mc]), int(ic[mr, mc])
+            x, y = spec.xy(r0 + tr, c0 + tc)
+            out.append((float(x), float(y)))
+            pos = out[-1]
+            disk = np.hypot((rr - tr) * res, (cc - tc) * res) <= radius_m
+            before = int(left.sum())
+            left &= ~disk
+            if int(left.sum()) == before:
+                break
+    return out

@@ -1,0 +1,143 @@
+"""``report.md``: the plan as a search coordinator reads it.
+
+Built from the same figures as ``report.json`` (:func:`usvplan.io.plan_files.report`),
+in words and tables, with no run time in it, so the same inputs give the
+same text.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from typing import Any
+
+MAX_BYPASS_ROWS = 30
+
+
+def _km2(m2: float | None) -> str:
+    return "-" if m2 is None else f"{m2 / 1e6:.3f} km²"
+
+
+def _pct(v: float | None, nd: int = 2) -> str:
+    return "-" if v is None else f"{v:.{nd}f} %"
+
+
+def _m(v: float | None, nd: int = 0) -> str:
+    return "-" if v is None else f"{v:,.{nd}f} m"
+
+
+def _duration(seconds: float | None) -> str:
+    if seconds is None:
+        return "-"
+    minutes = int(round(seconds / 60.0))
+    h, mm = divmod(minutes, 60)
+    return f"{h} h {mm:02d} min"
+
+
+def _lonlat(p: list[float] | None) -> str:
+    if p is None:
+        return "-"
+    lon, lat = p
+    return f"{abs(lat):.5f}° {'N' if lat >= 0 else 'S'}, {abs(lon):.5f}° {'E' if lon >= 0 else 'W'}"
+
+
+def render(report: Mapping[str, Any]) -> str:
+    """The Markdown text of a report."""
+    p = report["parameters"]
+    g = report["grid"]
+    path = report["path"]
+    cov = report["coverage"]
+    iam = cov["iamsar"]
+    lanes = report["lanes"]
+    safety = report["safety"]
+    turning = report["turning"]
+    lines: list[str] = []
+    area_name = os.path.basename(str(report["inputs"]["area"]))
+    lines += [
+        f"# Search plan: {area_name}",
+        "",
+        f"Planned by usvplan {report['usvplan']} with the **{p['planner']}** planner"
+        + (" (Bezier-smoothed)" if p["smoothing"] else "")
+        + ". Not for navigation: check every route against an official chart.",
+        "",
+        "## Search",
+        "",
+        "| | |",
+        "|---|---|",
+        f"| Search area | {_km2(g['area_m2'])} ({p['crs']}, {p['resolution_m']:g} m cells) |",
+        f"| Charts | {', '.join(os.path.basename(c) for c in report['inputs']['charts'])} |",
+    ]
+    if report["inputs"].get("unknown"):
+        lines.append(f"| Unknown obstacles (sensor only) | {os.path.basename(report['inputs']['unknown'])} |")
+    lines += [
+        f"| Pattern | parallel track, {lanes['sailed']} of {lanes['count']} lanes sailed, spacing {p['spacing_m']:g} m, "
+        f"first course {p['angle_deg']:.1f}° true |",
+        f"| Commence search point | {_lonlat(report.get('csp'))} |",
+        f"| Vehicle | {p['speed_kn']:g} kn, turn rate {p['turn_rate_deg_s']:g}°/s (radius {p['turn_radius_m']:.1f} m), "
+        f"safety distance {p['safety_m']:g} m |",
+        f"| Sensor | range {p['sensor_range_m']:g} m |",
+        "",
+        "## Coverage",
+        "",
+        "| | |",
+        "|---|---|",
+        f"| Reachable water in the area | {_km2(cov['reachable_water_m2'])} |",
+        f"| Searched (within {cov['footprint_radius_m']:g} m of the route, {cov['footprint']}) | "
+        f"{_km2(cov['covered_m2'])}, **{_pct(cov['percent'])}** |",
+        f"| Missed | {_km2(cov['missed_m2'])}: {cov['missed_areas']['count']} patches drawn on the map, "
+        f"largest {_km2(cov['missed_areas']['largest_m2'])} |",
+        f"| Water cut off from the area's sea (not searched) | {_km2(cov['unreachable_water_m2'])} |",
+    ]
+    fill = cov["gap_filling"]
+    if fill["before"] is not None:
+        lines.append(f"| Before gap-filling | {_pct(fill['before']['percent'])} ({fill['points']} gap-filling points sailed) |")
+    lines += [
+        f"| Sweep width W, track spacing S, coverage factor C = W/S | {iam['sweep_width_m']:.1f} m, "
+        f"{iam['track_spacing_m']:.1f} m, {iam['coverage_factor']:.2f} |",
+        f"| Probability of detection, inverse cube (ideal) | {100 * iam['pod_inverse_cube']:.0f} % |",
+        f"| Probability of detection, random search | {100 * iam['pod_random_search']:.0f} % |",
+        "",
+        "## Route",
+        "",
+        "| | |",
+        "|---|---|",
+        f"| Length | {path['length_m'] / 1000:.2f} km |",
+        f"| Time at {p['speed_kn']:g} kn | {_duration(path['duration_s'])} |",
+        f"| Obstacles met | {path['hit_points']} (bypasses {path['bypass_length_m'] / 1000:.2f} km) |",
+        f"| Turns over 30° | {path['turns']} |",
+        f"| Closest approach to an obstacle | {_m(safety['min_clearance_m'], 1)} (safety distance {safety['safety_m']:g} m) |",
+        f"| Sharpest turn | {turning['max_turn_deg'] if turning['max_turn_deg'] is not None else '-'}° |",
+        f"| Turning radius {turning['turn_radius_m']:g} m held | {'yes' if turning['satisfied'] else 'no'} |",
+        f"| Outside the search area | {path['outside_area_length_m'] / 1000:.2f} km, at most {_m(path['outside_area_max_m'])} |",
+        f"| GPX | {path['gpx_routes']} chained routes, {path['gpx_route_points']} points |",
+        "",
+    ]
+    byp = report["bypasses"]
+    if byp:
+        lines += [
+            "## Obstacles met",
+            "",
+            "| # | lane | mode | side | L_r | L_l | bypass | outcome |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for b in byp[:MAX_BYPASS_ROWS]:
+            lines.append(
+                f"| {b['bypass']} | {b['lane'] if b['lane'] is not None else 'transit'} | {b['mode']} | {b['side']} | "
+                f"{_m(b['l_r_m']) if b['l_r_m'] is not None else '∞' if b['mode'] in ('1', '2', '3') else '-'} | "
+                f"{_m(b['l_l_m']) if b['l_l_m'] is not None else '∞' if b['mode'] in ('1', '2', '3') else '-'} | "
+                f"{_m(b['length_m'])} | {b['outcome']} |"
+            )
+        if len(byp) > MAX_BYPASS_ROWS:
+            lines.append(f"| ... | {len(byp) - MAX_BYPASS_ROWS} more in report.json | | | | | | |")
+        lines.append("")
+    warn = report["warnings"]
+    lines += ["## Warnings", ""]
+    lines += [f"- {w}" for w in warn] if warn else ["None."]
+    lines.append("")
+    return "\n".join(lines)
+
+
+def write_report_md(path: str | os.PathLike[str], report: Mapping[str, Any]) -> None:
+    """Write ``report.md``."""
+    with open(path, "w", encoding="utf-8", newline="\n") as fh:
+        fh.write(render(report))
