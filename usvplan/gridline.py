@@ -170,3 +170,25 @@ def segment_clear_cells(
         if not free(r, c):
             return False
     return True
+
+
+def reentry(spec: GridSpec, mask: npt.NDArray[np.bool_], p: tuple[float, float], q: tuple[float, float]) -> tuple[bool, float | None]:
+    """Where the segment ``p -> q`` comes back into ``mask`` after first leaving it.
+
+    Returns ``(left, t)``: whether the segment leaves ``mask`` at all, and the
+    segment parameter (0 at ``p``, 1 at ``q``) of the first cell back in it
+    after that, or ``None`` when it never comes back. Cells off the grid are
+    out of ``mask``.
+    """
+    sc = segment_cells(spec, p, q)
+    inside = spec.contains_rc(sc.rows, sc.cols)
+    ok = np.zeros(len(sc), dtype=bool)
+    idx = np.flatnonzero(inside)
+    ok[idx] = mask[sc.rows[idx], sc.cols[idx]]
+    out = np.flatnonzero(~ok)
+    if not len(out):
+        return False, None
+    back = np.flatnonzero(ok[out[0] :])
+    if not len(back):
+        return True, None
+    return True, float(sc.t0[int(out[0] + back[0])])

@@ -31,7 +31,7 @@ from scipy import ndimage
 
 from usvplan.avoid.base import XY, Avoider, Bypass, FollowGrid, Hit, MLine, first_block, into_cell, path_length
 from usvplan.errors import PlanningError
-from usvplan.gridline import segment_cells
+from usvplan.gridline import reentry, segment_cells
 from usvplan.params import require_positive
 from usvplan.sensor import RangeSensor
 from usvplan.sweep.base import Leg, SweepPlan
@@ -218,21 +218,10 @@ class SimResult:
 
 def _exit_t(sw: SimWorld, mline: MLine, hit: Hit) -> float:
     """Parameter of the first reachable point of the M-line beyond the obstacle at ``hit``."""
-    spec = sw.grid.spec
-    sc = segment_cells(spec, hit.point, mline.b)
-    inside = spec.contains_rc(sc.rows, sc.cols)
-    ok = np.zeros(len(sc), dtype=bool)
-    idx = np.flatnonzero(inside)
-    ok[idx] = sw.reachable[sc.rows[idx], sc.cols[idx]]
-    blocked = np.flatnonzero(~ok)
-    if not len(blocked):
+    _, t = reentry(sw.grid.spec, sw.reachable, hit.point, mline.b)
+    if t is None:
         return 1.0
-    after = np.flatnonzero(ok[blocked[0] :])
-    if not len(after):
-        return 1.0
-    k = int(blocked[0] + after[0])
-    seg = MLine(hit.point, mline.b)
-    return mline.t(seg.point(float(sc.t0[k])))
+    return mline.t(MLine(hit.point, mline.b).point(t))
 
 
 def _reachable_span(sw: SimWorld, a: XY, b: XY) -> tuple[XY, XY] | None:

@@ -64,7 +64,7 @@ from usvplan.avoid.base import (
     follow_turning_back,
     path_length,
 )
-from usvplan.gridline import segment_cells, segment_clear_cells
+from usvplan.gridline import reentry, segment_clear_cells
 from usvplan.sensor import RangeSensor
 
 _EIGHT = ndimage.generate_binary_structure(2, 2)
@@ -313,21 +313,11 @@ def obstacle_depth(grid: FollowGrid, hit: Hit) -> float:
     The distance from the hit point to the first free cell beyond the
     obstacle on the M-line, or to the goal when the M-line never comes out.
     """
-    s = grid.spec
-    sc = segment_cells(s, hit.point, hit.mline.b)
-    inside = s.contains_rc(sc.rows, sc.cols)
-    free = np.zeros(len(sc), dtype=bool)
-    idx = np.flatnonzero(inside)
-    free[idx] = grid.mask[sc.rows[idx], sc.cols[idx]]
-    blocked = np.flatnonzero(~free)
-    if not len(blocked):
-        return 0.0
-    after = np.flatnonzero(free[blocked[0] :])
+    left, t = reentry(grid.spec, grid.mask, hit.point, hit.mline.b)
     seg_len = math.dist(hit.point, hit.mline.b)
-    if not len(after):
-        return seg_len
-    k = blocked[0] + int(after[0])
-    return float(sc.t0[k]) * seg_len
+    if not left:
+        return 0.0
+    return seg_len if t is None else t * seg_len
 
 
 def _mode3(grid: FollowGrid, hit: Hit, budget: int, turn_back: bool = True) -> tuple[list[int], XY, Hand] | None:
