@@ -16,6 +16,7 @@ from shapely.geometry import GeometryCollection, box
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.chart import VectorChart
+from usvplan.io.inputs import LoadedWorld, WorldRequest, load_world
 from usvplan.params import GridParams
 from usvplan.world import GridWorld, build_world, grid_spec_for
 
@@ -54,6 +55,18 @@ def vector_chart(
         coverage=coverage,
         extent=tuple(extent),  # type: ignore[arg-type]
         lines_enclose_land=lines_enclose_land,
+    )
+
+
+@pytest.fixture(scope="session")
+def dalian(sample: Path) -> LoadedWorld:
+    """The Dalian bay sample at 10 m, as ``usvplan plan`` loads it (margin 220 m)."""
+    return load_world(
+        WorldRequest(
+            area=str(sample / "dalian/dalian_bay_search.geojson"),
+            charts=(str(sample / "dalian/dalian_bay_gshhs_f.gpkg"),),
+            grid=GridParams(10, 220),
+        )
     )
 
 

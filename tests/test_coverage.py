@@ -4,15 +4,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 
 import geopandas as gpd
 import numpy as np
 import pytest
-import shapely
 from pyproj import Transformer
-from shapely.geometry import LineString, box, shape
+from shapely.geometry import LineString, box
 
 from usvplan.cli import main
 from usvplan.coverage import measure, pod_inverse_cube, pod_random

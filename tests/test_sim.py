@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -19,7 +18,7 @@ from usvplan.avoid.base import Bypass, FollowGrid, Hit, MLine
 from usvplan.avoid.bug2 import Bug2
 from usvplan.gridline import segment_clear
 from usvplan.io.crs import grid_bearing_of_true_north
-from usvplan.io.inputs import LoadedWorld, WorldRequest, load_world
+from usvplan.io.inputs import LoadedWorld
 from usvplan.params import GridParams
 from usvplan.pipeline import Mission, MissionParams, plan_mission
 from usvplan.sensor import RangeSensor, SensorParams, heading_to_au, hull_to_global, sensor_to_hull
@@ -36,16 +35,6 @@ SPACING = 150.0
 RANGE = 100.0
 
 
-@pytest.fixture(scope="module")
-def dalian(sample: Path) -> LoadedWorld:
-    """The Dalian bay sample at 10 m, as ``usvplan plan`` loads it (margin 220 m)."""
-    return load_world(
-        WorldRequest(
-            area=str(sample / "dalian/dalian_bay_search.geojson"),
-            charts=(str(sample / "dalian/dalian_bay_gshhs_f.gpkg"),),
-            grid=GridParams(10, 220),
-        )
-    )
 
 
 def small_world(tiny_world: Callable[..., GridWorld], obstacles: list[BaseGeometry] | None = None) -> GridWorld:

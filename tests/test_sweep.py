@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,8 +13,7 @@ from shapely.geometry import LineString, Polygon, box
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.io.crs import WGS84, grid_bearing_of_true_north, transformer
-from usvplan.io.inputs import LoadedWorld, WorldRequest, load_world
-from usvplan.params import GridParams
+from usvplan.io.inputs import LoadedWorld
 from usvplan.sweep import Lane, SweepParams, SweepPlan, parallel_track
 from usvplan.sweep.parallel import lane_offsets, min_width_bearing
 from usvplan.world import GridWorld
@@ -31,15 +29,6 @@ S_RECT = 200.0
 # ---------------------------------------------------------------- helpers
 
 
-@pytest.fixture(scope="module")
-def dalian(sample: Path) -> LoadedWorld:
-    return load_world(
-        WorldRequest(
-            area=str(sample / "dalian/dalian_bay_search.geojson"),
-            charts=(str(sample / "dalian/dalian_bay_gshhs_f.gpkg"),),
-            grid=GridParams(10, 220),
-        )
-    )
 
 
 def convergence(lw: LoadedWorld) -> float:

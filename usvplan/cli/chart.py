@@ -15,7 +15,7 @@ from usvplan.cli.messages import Messages
 from usvplan.errors import ParameterError
 from usvplan.io.atomic import OutputSet
 from usvplan.io.gridfile import write_grid_png, write_grid_tiff
-from usvplan.io.inputs import WorldRequest, load_world
+from usvplan.io.inputs import load_world
 from usvplan.world import GridWorld
 
 GRID_CHOICES = ("water", "reachable", "safe")
@@ -89,17 +89,7 @@ def chart_command(
     outputs.check(output)
     if png is not None:
         outputs.check(png)
-    request = WorldRequest(
-        area=area,
-        charts=o.existing_files(charts),
-        chart_options=o.chart_options_from(locals()),
-        grid=o.grid_params(
-            resolution=resolution, sensor_range=sensor_range, safety=safety, margin=margin, max_cells=max_cells
-        ),
-        safety_m=safety,
-        crs=crs,
-        area_crs=area_crs,
-    )
+    request = o.world_request(area, charts, locals())
     say = Messages(quiet=quiet, verbose=verbose)
     with say.status("reading and rasterising the charts"):
         loaded = load_world(request)

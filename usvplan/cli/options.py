@@ -9,11 +9,12 @@ from __future__ import annotations
 import math
 import re
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, cast
 
 import typer
 
 from usvplan.errors import ParameterError
+from usvplan.io.inputs import WorldRequest
 from usvplan.params import (
     RGB,
     ChartOptions,
@@ -293,6 +294,27 @@ CHART_OPTION_NAMES = (
 def chart_options_from(values: dict[str, object]) -> ChartOptions:
     """:func:`chart_options` from a command's parameters (its ``locals()``)."""
     return chart_options(**{k: values[k] for k in CHART_OPTION_NAMES})  # type: ignore[arg-type]
+
+
+def world_request(area: str, charts: list[Path], values: dict[str, object]) -> WorldRequest:
+    """The :class:`WorldRequest` of a command's parameters (its ``locals()``): charts, grid, CRS."""
+    v = values
+    safety = cast(float, v["safety"])
+    return WorldRequest(
+        area=area,
+        charts=existing_files(charts),
+        chart_options=chart_options_from(v),
+        grid=grid_params(
+            resolution=cast(float, v["resolution"]),
+            sensor_range=cast(float, v["sensor_range"]),
+            safety=safety,
+            margin=cast("float | None", v["margin"]),
+            max_cells=cast(int, v["max_cells"]),
+        ),
+        safety_m=safety,
+        crs=cast("str | None", v["crs"]),
+        area_crs=cast("str | None", v["area_crs"]),
+    )
 
 
 def grid_params(*, resolution: float, sensor_range: float, safety: float, margin: float | None, max_cells: int) -> GridParams:

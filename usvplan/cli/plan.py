@@ -21,7 +21,7 @@ from usvplan.cli.messages import Messages
 from usvplan.errors import EXIT_COVERAGE, ParameterError, UsvplanWarning
 from usvplan.io.atomic import OutputSet
 from usvplan.io.crs import WGS84, grid_bearing_of_true_north, to_crs
-from usvplan.io.inputs import WorldRequest, load_world
+from usvplan.io.inputs import load_world
 from usvplan.io.mapplot import write_map
 from usvplan.io.plan_files import RunInfo, report, write_mission_geojson, write_mission_gpx, write_report
 from usvplan.io.report_md import write_report_md
@@ -260,15 +260,7 @@ def plan_command(
     if output is not None and not to_stdout:
         targets["-o"] = outputs.check(output)
 
-    request = WorldRequest(
-        area=area,
-        charts=o.existing_files(chart),
-        chart_options=o.chart_options_from(locals()),
-        grid=o.grid_params(resolution=resolution, sensor_range=sensor_range, safety=safety, margin=margin, max_cells=max_cells),
-        safety_m=safety,
-        crs=crs,
-        area_crs=area_crs,
-    )
+    request = o.world_request(area, chart, locals())
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", UsvplanWarning)
         with say.status("reading and rasterising the charts"):
