@@ -14,7 +14,8 @@ Measures, in one run (medians of ``--repeats``, ratios within the run):
 
 Run: ``python benchmarks/bench_plan.py [--repeats 3]``.
 Targets: bay <= 3 s; region <= 20 s and <= 3 GB (issue 3); improved <= 1.5 x
-traditional and smoothing <= 20 % of the plan (issue 4).
+traditional and smoothing <= 20 % of the plan (issue 4); coverage <= 10 % of
+the region plan (issue 5; both measures, before and after gap-filling).
 """
 
 from __future__ import annotations
@@ -109,6 +110,9 @@ def main() -> None:
         rt = imp[0][2]["runtime_s"]
         results["region_improved_stages_s"] = rt
         results["smoothing_share"] = median([r[2]["runtime_s"]["smooth"] / r[2]["runtime_s"]["total"] for r in imp])
+        results["coverage_share"] = median([r[2]["runtime_s"]["coverage"] / r[2]["runtime_s"]["total"] for r in imp])
+        results["coverage_share_of_wall"] = median([r[2]["runtime_s"]["coverage"] / r[0] for r in imp])
+        results["region_coverage_percent"] = imp[0][2]["coverage"]["percent"]
         results["region_route_km"] = imp[0][2]["path"]["length_m"] / 1000.0
         results["region_lanes_km"] = imp[0][2]["lanes"]["planned_length_m"] / 1000.0
         results["region_bypass_km"] = imp[0][2]["path"]["bypass_length_m"] / 1000.0

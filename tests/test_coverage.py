@@ -10,15 +10,17 @@ import geopandas as gpd
 import numpy as np
 import pytest
 from pyproj import Transformer
+from scipy import ndimage
 from shapely.geometry import LineString, box
 
 from usvplan.cli import main
-from usvplan.coverage import measure, pod_inverse_cube, pod_random
+from usvplan.coverage import Coverage, CoverageMeter, measure, pod_inverse_cube, pod_random, searched_mask
 from usvplan.io.inputs import WorldRequest, load_world
 from usvplan.params import ChartOptions, EncOptions, GridParams
 from usvplan.pipeline import MissionParams, plan_mission
 from usvplan.sensor import SensorParams
 from usvplan.sweep import SweepParams
+from usvplan.world import GridWorld
 
 
 def test_coverage_of_a_rectangle_with_an_island_by_hand(tiny_world) -> None:  # type: ignore[no-untyped-def]
@@ -41,6 +43,57 @@ def test_coverage_of_a_rectangle_with_an_island_by_hand(tiny_world) -> None:  # 
     disk = measure(w, route, spacing_m=300.0, sensor_range_m=300.0 / math.sqrt(2.0), footprint="disk")
     r = 300.0 / math.sqrt(2.0)
     assert disk.covered_m2 == pytest.approx(1000 * 2 * r - 100 * 100, rel=0.002)
+
+
+def _as_if_fresh(cov: Coverage, world: GridWorld, searched: np.ndarray, limit_m2: float) -> None:
+    """``cov`` is what labelling ``searched`` afresh over the whole grid gives."""
+    cell = world.spec.cell_area_m2
+    missed = world.searchable & ~searched
+    assert (cov.missed == missed).all() and (cov.covered == (world.searchable & searched)).all()
+    assert cov.missed_m2 == missed.sum() * cell
+    labels, n = ndimage.label(missed, structure=np.ones((3, 3), dtype=bool))
+    sizes = np.bincount(labels.ravel(), minlength=n + 1)[1:]
+    assert cov.missed_count_all == n
+    assert cov.missed_largest_m2 == (sizes.max() * cell if n else 0.0)
+    boxes = ndimage.find_objects(labels)
+    big = [k for k in range(1, n + 1) if sizes[k - 1] * cell >= limit_m2]
+    assert [(p.rows, p.cols) for p in cov.patches] == [boxes[k - 1] for k in big]
+    assert all((p.mask == (labels[boxes[k - 1]] == k)).all() for p, k in zip(cov.patches, big, strict=True))
+    assert len(cov.missed_areas) == cov.missed_count == len(big)
+
+
+def test_adding_legs_splits_patches_as_a_fresh_measure_would(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    # The band along y = 300 leaves a north and a south strip; the second
+    # leg (from where the first ends) cuts across both, splitting them.
+    w = tiny_world(area=box(0, 0, 1000, 600), obstacles=[box(450, 250, 550, 350)], resolution=2.0, margin=200.0, safety=0.0)
+    first = np.array([[-150.0, 300.0], [1150.0, 300.0]])
+    more = np.array([[1150.0, 300.0], [300.0, 700.0], [300.0, -100.0], [800.0, -100.0], [800.0, 50.0]])
+    meter = CoverageMeter(w, spacing_m=300.0, sensor_range_m=300.0 / math.sqrt(2.0), min_missed_m2=100.0)
+    before = meter.add(first)
+    assert before.missed_count_all == 2
+    after = meter.add(more)
+    _as_if_fresh(after, w, searched_mask(w, first, 150.0) | searched_mask(w, more, 150.0), 100.0)
+    assert after.missed_count_all >= 4 and after.covered_m2 > before.covered_m2
+    # What was handed out before is left as it was.
+    _as_if_fresh(before, w, searched_mask(w, first, 150.0), 100.0)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_adding_legs_agrees_with_a_fresh_measure_on_random_worlds(tiny_world, seed: int) -> None:  # type: ignore[no-untyped-def]
+    rng = np.random.default_rng(seed)
+    corners = rng.uniform(0, 800, (12, 2))
+    sides = rng.uniform(20, 150, (12, 2))
+    islands = [box(x, y, x + dx, y + dy) for (x, y), (dx, dy) in zip(corners, sides, strict=True)]
+    w = tiny_world(area=box(0, 0, 1000, 800), obstacles=islands, resolution=4.0, margin=100.0, safety=0.0)
+    meter = CoverageMeter(w, spacing_m=120.0, sensor_range_m=85.0, min_missed_m2=400.0)
+    searched = np.zeros(w.spec.shape, dtype=bool)
+    at = rng.uniform(-50, 1050, 2)
+    for _ in range(4):
+        leg = np.vstack([at, rng.uniform(-50, 1050, (int(rng.integers(1, 5)), 2))])
+        at = leg[-1]
+        got = meter.add(leg)
+        searched |= searched_mask(w, leg, 60.0)
+        _as_if_fresh(got, w, searched, 400.0)
 
 
 def test_iamsar_figures() -> None:

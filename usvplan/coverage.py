@@ -10,7 +10,13 @@ into chunks of 32 points, each chunk's footprint (the chunk buffered by the
 radius) is rasterised, and a cell is searched when its centre is in one.
 Buffering the whole route as one line would make GEOS union every overlap
 of a 10,000 km route (40 s on the Dalian region); one capsule per segment
-would cost seconds in Python handing 70,000 polygons to rasterio.
+would cost seconds in Python handing 70,000 polygons to rasterio. The
+chunks are buffered on every core (GEOS releases the GIL).
+
+Legs sailed later (gap-filling transits) are added to a
+:class:`CoverageMeter`, which relabels only the missed patches they reach
+instead of measuring the whole grid again; the result is the one a fresh
+labelling gives (tested).
 
 Probability of detection, from the coverage factor C = W / S (W the sweep
 width: the inner square's side R sqrt(2) for the swath footprint, 2 R for
@@ -21,6 +27,8 @@ the disk; S the track spacing), on the two IAMSAR curves: the inverse cube
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -77,8 +85,12 @@ def searched_mask(world: GridWorld, route: Points, radius_m: float) -> Mask:
     # The route in chunks of 32 points, each buffered as one line: GEOS
     # unions a chunk's overlaps cheaply, and a few thousand polygons cross
     # into rasterio far faster than one capsule per segment.
-    chunks = [LineString(route[i : i + _CHUNK + 1]) for i in range(0, len(route) - 1, _CHUNK)]
-    polys = shapely.buffer(np.asarray(chunks, dtype=object), radius_m, quad_segs=6)
+    chunks = np.asarray([LineString(route[i : i + _CHUNK + 1]) for i in range(0, len(route) - 1, _CHUNK)], dtype=object)
+    # GEOS lets go of the GIL while it buffers, so the chunks are buffered
+    # on every core; each chunk's polygon is the same whichever thread makes it.
+    parts = np.array_split(chunks, max(1, min(len(chunks), os.cpu_count() or 1)))
+    with ThreadPoolExecutor(max_workers=len(parts)) as pool:
+        polys = np.concatenate(list(pool.map(lambda part: shapely.buffer(part, radius_m, quad_segs=6), parts)))
     burned = rasterio.features.rasterize(
         ((g, 1) for g in polys if g is not None and not g.is_empty),
         out_shape=world.spec.shape,
@@ -86,7 +98,25 @@ def searched_mask(world: GridWorld, route: Points, radius_m: float) -> Mask:
         fill=0,
         dtype="uint8",
     )
-    return np.asarray(burned.astype(bool))
+    # Burned as 0 and 1, so the bytes already are booleans.
+    return np.asarray(burned.view(np.bool_))
+
+
+@dataclass(frozen=True, eq=False)
+class MissedPatch:
+    """An 8-connected patch of reachable water the route did not search.
+
+    Attributes
+    ----------
+    rows, cols
+        The patch's bounding box, as slices of grid rows and columns.
+    mask
+        The patch's cells within that box.
+    """
+
+    rows: slice
+    cols: slice
+    mask: Mask
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,6 +141,8 @@ class Coverage:
         Water cut off from the sea (lakes, closed basins).
     missed_areas
         Missed patches at least ``min_missed_m2``, as polygons (metres).
+    patches
+        The same patches on the grid, in raster order of their first cell.
     missed_count, missed_largest_m2
         Their number and the largest's area (all patches, any size, in
         ``missed_count_all``).
@@ -127,6 +159,7 @@ class Coverage:
     missed_m2: float
     unreachable_water_m2: float
     missed_areas: list[BaseGeometry]
+    patches: tuple[MissedPatch, ...] = field(repr=False)
     missed_count: int
     missed_count_all: int
     missed_largest_m2: float
@@ -144,6 +177,145 @@ class Coverage:
         return 100.0 * self.covered_m2 / self.reachable_water_m2 if self.reachable_water_m2 > 0 else 100.0
 
 
+class CoverageMeter:
+    """Coverage of a route, measured as the route grows.
+
+    The first :meth:`add` measures a route over the whole grid; each later
+    one adds the legs sailed after it (the gap-filling transits) and
+    relabels only the missed patches those legs reach, so a plan that fills
+    its gaps is not measured twice over every cell.
+
+    Parameters
+    ----------
+    world
+        The grid world.
+    spacing_m, sensor_range_m
+        Track spacing S and sensor range R, metres.
+    footprint
+        ``swath`` or ``disk``.
+    min_missed_m2
+        Missed patches smaller than this are counted but not listed as
+        polygons; default a quarter of a footprint-wide square.
+    """
+
+    def __init__(
+        self,
+        world: GridWorld,
+        spacing_m: float,
+        sensor_range_m: float,
+        footprint: Footprint = "swath",
+        min_missed_m2: float | None = None,
+    ) -> None:
+        self.world = world
+        self.spacing_m = spacing_m
+        self.sensor_range_m = sensor_range_m
+        self.footprint: Footprint = footprint
+        self.radius_m = footprint_radius(footprint, spacing_m, sensor_range_m)
+        self.min_missed_m2 = min_missed_m2 if min_missed_m2 is not None else self.radius_m**2 / 4.0
+        self._covered: Mask | None = None
+        self._missed: Mask | None = None
+        # Patch labels of the missed cells, and each label's size (cells) and
+        # bounding box; a label whose patch was split or searched is retired
+        # with size 0.
+        self._labels = np.zeros((0, 0), dtype=np.int32)
+        self._sizes: list[int] = [0]
+        self._boxes: list[tuple[slice, slice] | None] = [None]
+
+    def add(self, route: Points) -> Coverage:
+        """Coverage once ``route`` is sailed too (after the routes added before), metres."""
+        searched = searched_mask(self.world, route, self.radius_m)
+        if self._covered is None or self._missed is None:
+            covered = self.world.searchable & searched
+            missed = self.world.searchable ^ covered
+            labels, n = ndimage.label(missed, structure=_EIGHT)
+            # Sizes counted over the missed cells alone: a bincount over every
+            # label of a 35 M cell grid takes a second.
+            self._sizes = np.bincount(labels[missed], minlength=n + 1).tolist()
+            self._boxes = [None, *ndimage.find_objects(labels)]
+            self._labels = labels
+        else:
+            newly = self._missed & searched
+            covered = self._covered | newly
+            missed = self._missed ^ newly
+            for k in np.unique(self._labels[newly]).tolist():
+                self._split(k, newly)
+        # New arrays each time: a Coverage handed out earlier keeps its masks.
+        self._covered, self._missed = covered, missed
+        return self._coverage()
+
+    def _split(self, k: int, newly: Mask) -> None:
+        """Retire patch ``k``, part of which ``newly`` searched, and label what is left of it."""
+        box = self._boxes[k]
+        assert box is not None
+        view = self._labels[box]
+        was = view == k
+        left = was & ~newly[box]
+        view[was] = 0
+        self._sizes[k] = 0
+        self._boxes[k] = None
+        parts, m = ndimage.label(left, structure=_EIGHT)
+        if m == 0:
+            return
+        first = len(self._sizes)
+        view[left] = parts[left] + (first - 1)
+        self._sizes.extend(np.bincount(parts[left], minlength=m + 1)[1:].tolist())
+        r0, c0 = box[0].start, box[1].start
+        for b in ndimage.find_objects(parts):
+            assert b is not None
+            self._boxes.append((slice(r0 + b[0].start, r0 + b[0].stop), slice(c0 + b[1].start, c0 + b[1].stop)))
+
+    def _coverage(self) -> Coverage:
+        assert self._covered is not None and self._missed is not None
+        spec = self.world.spec
+        cell = spec.cell_area_m2
+        sizes = np.asarray(self._sizes, dtype=np.int64)
+        live = np.flatnonzero(sizes)
+        patches: list[MissedPatch] = []
+        for k in live[sizes[live] * cell >= self.min_missed_m2].tolist():
+            box = self._boxes[k]
+            assert box is not None
+            patches.append(MissedPatch(rows=box[0], cols=box[1], mask=self._labels[box] == k))
+        # Raster order of each patch's first cell: the order a fresh labelling
+        # of the grid would give, however the patches were relabelled.
+        patches.sort(key=lambda p: (p.rows.start, p.cols.start + int(np.argmax(p.mask[0]))))
+        # Each patch traced on its own box: a patch is a whole 8-connected
+        # component, so these are the polygons the whole grid would give.
+        polys = [
+            shape(geom)
+            for p in patches
+            for geom, _ in rasterio.features.shapes(
+                p.mask.astype(np.uint8),
+                mask=p.mask,
+                transform=spec.transform * spec.transform.translation(p.cols.start, p.rows.start),
+                connectivity=8,
+            )
+        ]
+        polys.sort(key=lambda g: (-g.area, g.centroid.x, g.centroid.y))
+        water, reachable = self.world.water_cells
+        w = sweep_width(self.footprint, self.sensor_range_m)
+        c = w / self.spacing_m
+        return Coverage(
+            footprint=self.footprint,
+            radius_m=self.radius_m,
+            reachable_water_m2=float(reachable) * cell,
+            covered_m2=float(np.count_nonzero(self._covered)) * cell,
+            missed_m2=float(np.count_nonzero(self._missed)) * cell,
+            unreachable_water_m2=float(water - reachable) * cell,
+            missed_areas=polys,
+            patches=tuple(patches),
+            missed_count=len(patches),
+            missed_count_all=int(len(live)),
+            missed_largest_m2=float(sizes.max()) * cell,
+            sweep_width_m=w,
+            spacing_m=self.spacing_m,
+            coverage_factor=c,
+            pod_ideal=pod_inverse_cube(c),
+            pod_random=pod_random(c),
+            covered=self._covered,
+            missed=self._missed,
+        )
+
+
 def measure(
     world: GridWorld,
     route: Points,
@@ -151,9 +323,8 @@ def measure(
     sensor_range_m: float,
     footprint: Footprint = "swath",
     min_missed_m2: float | None = None,
-    searched: Mask | None = None,
 ) -> Coverage:
-    """Coverage of ``route`` over the world's search area.
+    """Coverage of ``route`` over the world's search area (see :class:`CoverageMeter`).
 
     Parameters
     ----------
@@ -168,58 +339,5 @@ def measure(
     min_missed_m2
         Missed patches smaller than this are counted but not listed as
         polygons; default a quarter of a footprint-wide square.
-    searched
-        A searched mask already computed for this route and radius.
     """
-    radius = footprint_radius(footprint, spacing_m, sensor_range_m)
-    spec = world.spec
-    cell = spec.cell_area_m2
-    s_full = searched if searched is not None else searched_mask(world, route, radius)
-    # Everything below happens inside the search area's bounding box.
-    rows = np.flatnonzero(world.area_mask.any(axis=1))
-    cols = np.flatnonzero(world.area_mask.any(axis=0))
-    win = (slice(int(rows[0]), int(rows[-1]) + 1), slice(int(cols[0]), int(cols[-1]) + 1))
-    area = world.area_mask[win]
-    reach = world.sea[win] & area
-    s = s_full[win]
-    covered_w = reach & s
-    missed_w = reach & ~s
-    unreachable = int(np.count_nonzero(world.free[win] & area & ~world.sea[win]))
-    labels, n = ndimage.label(missed_w, structure=_EIGHT)
-    sizes = np.bincount(labels.ravel())[1:] * cell if n else np.empty(0)
-    limit = min_missed_m2 if min_missed_m2 is not None else (radius * radius) / 4.0
-    polys: list[BaseGeometry] = []
-    big = np.flatnonzero(sizes >= limit) + 1 if n else np.empty(0, dtype=int)
-    if len(big):
-        lut = np.zeros(n + 1, dtype=bool)
-        lut[big] = True
-        keep = lut[labels]
-        win_transform = spec.transform * spec.transform.translation(win[1].start, win[0].start)
-        for geom, _ in rasterio.features.shapes(keep.astype(np.uint8), mask=keep, transform=win_transform, connectivity=8):
-            polys.append(shape(geom))
-        polys.sort(key=lambda g: (-g.area, g.centroid.x, g.centroid.y))
-    covered = np.zeros(spec.shape, dtype=bool)
-    covered[win] = covered_w
-    missed = np.zeros(spec.shape, dtype=bool)
-    missed[win] = missed_w
-    w = sweep_width(footprint, sensor_range_m)
-    c = w / spacing_m
-    return Coverage(
-        footprint=footprint,
-        radius_m=radius,
-        reachable_water_m2=float(np.count_nonzero(reach)) * cell,
-        covered_m2=float(np.count_nonzero(covered_w)) * cell,
-        missed_m2=float(np.count_nonzero(missed_w)) * cell,
-        unreachable_water_m2=float(unreachable) * cell,
-        missed_areas=polys,
-        missed_count=int(len(big)),
-        missed_count_all=int(n),
-        missed_largest_m2=float(sizes.max()) if len(sizes) else 0.0,
-        sweep_width_m=w,
-        spacing_m=spacing_m,
-        coverage_factor=c,
-        pod_ideal=pod_inverse_cube(c),
-        pod_random=pod_random(c),
-        covered=covered,
-        missed=missed,
-    )
+    return CoverageMeter(world, spacing_m, sensor_range_m, footprint, min_missed_m2).add(route)

@@ -17,23 +17,23 @@ actually sailed, transits included.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import numpy.typing as npt
 from scipy import ndimage
 
+from usvplan.coverage import MissedPatch
 from usvplan.world import GridWorld
 
 Mask = npt.NDArray[np.bool_]
 XY = tuple[float, float]
 
-_EIGHT = ndimage.generate_binary_structure(2, 2)
-
 
 def gap_targets(
     world: GridWorld,
     reachable: Mask,
-    searched: Mask,
+    patches: Sequence[MissedPatch],
     radius_m: float,
     min_area_m2: float,
     start: XY,
@@ -47,8 +47,8 @@ def gap_targets(
         The grid world.
     reachable
         Cells the vehicle can reach (its follow grid's component).
-    searched
-        Cells already searched.
+    patches
+        The missed patches, in order (:attr:`usvplan.coverage.Coverage.patches`).
     radius_m
         The footprint's radius, metres.
     min_area_m2
@@ -60,34 +60,25 @@ def gap_targets(
     """
     spec = world.spec
     res = spec.resolution
-    missed = world.sea & world.area_mask & ~searched
-    labels, n = ndimage.label(missed, structure=_EIGHT)
-    if n == 0:
-        return []
     cell = spec.cell_area_m2
-    sizes = np.bincount(labels.ravel()) * cell
-    slices = ndimage.find_objects(labels)
-    todo = [k for k in range(1, n + 1) if sizes[k] >= min_area_m2]
+    todo = [k for k, p in enumerate(patches) if np.count_nonzero(p.mask) * cell >= min_area_m2]
     pad = int(math.ceil(radius_m / res)) + 2
     out: list[XY] = []
     pos = start
     while todo and len(out) < max_points:
         # The nearest patch to where the vehicle is.
         def dist(k: int) -> float:
-            sl = slices[k - 1]
-            assert sl is not None
-            r = (sl[0].start + sl[0].stop) / 2.0
-            c = (sl[1].start + sl[1].stop) / 2.0
-            x, y = spec.xy(r, c)
+            p = patches[k]
+            x, y = spec.xy((p.rows.start + p.rows.stop) / 2.0, (p.cols.start + p.cols.stop) / 2.0)
             return math.hypot(float(x) - pos[0], float(y) - pos[1])
 
         k = min(todo, key=lambda j: (dist(j), j))
         todo.remove(k)
-        sl = slices[k - 1]
-        assert sl is not None
-        r0, r1 = max(sl[0].start - pad, 0), min(sl[0].stop + pad, spec.rows)
-        c0, c1 = max(sl[1].start - pad, 0), min(sl[1].stop + pad, spec.cols)
-        left = labels[r0:r1, c0:c1] == k
+        p = patches[k]
+        r0, r1 = max(p.rows.start - pad, 0), min(p.rows.stop + pad, spec.rows)
+        c0, c1 = max(p.cols.start - pad, 0), min(p.cols.stop + pad, spec.cols)
+        left = np.zeros((r1 - r0, c1 - c0), dtype=bool)
+        left[p.rows.start - r0 : p.rows.stop - r0, p.cols.start - c0 : p.cols.stop - c0] = p.mask
         reach = reachable[r0:r1, c0:c1]
         if not reach.any():
             continue

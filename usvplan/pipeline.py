@@ -47,7 +47,7 @@ from usvplan.metrics import (
 )
 from usvplan.params import require_positive
 from usvplan.sensor import RangeSensor, SensorParams
-from usvplan.coverage import Coverage, Footprint, footprint_radius, measure, searched_mask
+from usvplan.coverage import Coverage, CoverageMeter, Footprint
 from usvplan.fill import gap_targets
 from usvplan.sim import SimResult, Vehicle, make_sim_world, sail_on, simulate
 from usvplan.smooth import SmoothStats, smooth_spans
@@ -311,19 +311,17 @@ def plan_mission(
     timings["smooth"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    radius = footprint_radius(params.footprint, params.sweep.spacing_m, params.sensor.range_m)
-    searched = searched_mask(world, route, radius)
-    measure_args = (params.sweep.spacing_m, params.sensor.range_m, params.footprint, params.min_missed_m2)
-    cov = measure(world, route, *measure_args, searched=searched)
+    meter = CoverageMeter(world, params.sweep.spacing_m, params.sensor.range_m, params.footprint, params.min_missed_m2)
+    cov = meter.add(route)
     timings["coverage"] = time.perf_counter() - t
 
     t = time.perf_counter()
     cov_before: Coverage | None = None
+    remeasure = 0.0
     fill_points: list[tuple[float, float]] = []
     if params.fill and cov.missed_count:
-        limit = params.min_missed_m2 if params.min_missed_m2 is not None else radius * radius / 4.0
         end = (float(route[-1, 0]), float(route[-1, 1]))
-        fill_points = gap_targets(world, sw.reachable, searched, radius, limit, end)
+        fill_points = gap_targets(world, sw.reachable, cov.patches, meter.radius_m, meter.min_missed_m2, end)
         if fill_points:
             cov_before = cov
             n_old, spans_old = len(sim.path), len(sim.bypass_spans)
@@ -350,9 +348,12 @@ def plan_mission(
             spans = spans + [(a + len(route) - 1, b + len(route) - 1) for a, b in extra_sm_spans]
             route = np.vstack([route, extra_route[1:]])
             track = _thin(as_points(sim.path), world.spec.resolution / 4.0)
-            searched |= searched_mask(world, extra_route, radius)
-            cov = measure(world, route, *measure_args, searched=searched)
-    timings["fill"] = time.perf_counter() - t
+            t_cov = time.perf_counter()
+            cov = meter.add(extra_route)
+            remeasure = time.perf_counter() - t_cov
+    # Measuring again after filling is coverage time, not filling time.
+    timings["coverage"] += remeasure
+    timings["fill"] = time.perf_counter() - t - remeasure
 
     t = time.perf_counter()
     gpx_route = simplify_clear(route, world.spec.resolution / 4.0, grid) if stats is not None else route

@@ -360,6 +360,16 @@ class GridWorld:
         """
         return component_in(self.safe, self.area_mask)
 
+    @cached_property
+    def searchable(self) -> Mask:
+        """Reachable water inside the search area: the water a search must cover."""
+        return self.sea & self.area_mask
+
+    @cached_property
+    def water_cells(self) -> tuple[int, int]:
+        """Free water cells inside the search area: all of them, and the reachable ones."""
+        return int(np.count_nonzero(self.free & self.area_mask)), int(np.count_nonzero(self.searchable))
+
     def near_obstacle(self, distance_m: float) -> Mask:
         """Cells within ``distance_m`` of an obstacle, no-data cell or the grid edge."""
         return self.obstacles.within(self.spec, distance_m) | edge_band(self.spec, distance_m)
@@ -368,10 +378,9 @@ class GridWorld:
         """Cells, water, land, reachable and navigable water inside the area."""
         a = self.spec.cell_area_m2
         inside = self.area_mask
-        water = int(np.count_nonzero(self.free & inside))
+        water, reach = self.water_cells
         nodata = int(np.count_nonzero(self.nodata & inside))
         land = int(np.count_nonzero(inside)) - water - nodata
-        reach = int(np.count_nonzero(self.sea & inside))
         nav = int(np.count_nonzero(self.navigable & inside))
         return WorldStats(
             rows=self.spec.rows,
