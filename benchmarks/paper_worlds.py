@@ -69,7 +69,7 @@ def main() -> None:
         print("| | points angle std (deg) | points angle var (deg2) | course angle std (deg) | course angle var (deg2) | mean corner angle (deg) | min corner angle (deg) |")
         print("|---|---|---|---|---|---|---|")
         for label, sm, pp in (
-            ("before smoothing", imp.raw_metrics.smoothness, ps["before"]),
+            ("before smoothing", imp.raw.metrics.smoothness, ps["before"]),
             ("after smoothing", imp.metrics.smoothness, ps["after"]),
         ):
             print(

@@ -18,7 +18,8 @@ from shapely.geometry.base import BaseGeometry
 from usvplan.chart import VectorChart
 from usvplan.io.inputs import LoadedWorld, WorldRequest, load_world
 from usvplan.params import GridParams
-from usvplan.world import GridWorld, build_world, grid_spec_for
+from usvplan.grid.spec import grid_spec_for
+from usvplan.world import GridWorld, build_world
 
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLE = ROOT / "sample_data"

@@ -145,8 +145,8 @@ def test_improved_planner_covers_99_percent_of_every_sample_world(
         MissionParams(sweep=SweepParams(spacing_m=sensor * math.sqrt(2)), sensor=SensorParams(range_m=sensor)),
     )
     assert m.coverage.percent >= 99.0
-    if m.coverage_before_fill is not None:
-        assert m.coverage.percent >= m.coverage_before_fill.percent
+    if m.fill.before is not None:
+        assert m.coverage.percent >= m.fill.before.percent
 
 
 def test_gap_filling_searches_what_the_pattern_missed(sample: Path) -> None:
@@ -158,7 +158,7 @@ def test_gap_filling_searches_what_the_pattern_missed(sample: Path) -> None:
     filled = plan_mission(lw.world, lw.area_local, params)
     plain = plan_mission(lw.world, lw.area_local, MissionParams(sweep=SweepParams(spacing_m=283.0), fill=False))
     assert plain.coverage.percent < 99.0 < filled.coverage.percent
-    assert filled.coverage_before_fill is not None
-    assert filled.coverage_before_fill.percent == pytest.approx(plain.coverage.percent)
-    assert len(filled.fill_points) > 0
+    assert filled.fill.before is not None
+    assert filled.fill.before.percent == pytest.approx(plain.coverage.percent)
+    assert len(filled.fill.points) > 0
     assert filled.metrics.length_m > plain.metrics.length_m

@@ -6,8 +6,9 @@ import pytest
 from pyproj import CRS
 from shapely.geometry import LineString, Point, box
 
+from usvplan.cli.options import option_name
 from usvplan.errors import ParameterError
-from usvplan.io.crs import WGS84, crs_label, parse_crs, to_crs, utm_crs_for
+from usvplan.crs import WGS84, crs_label, parse_crs, to_crs, utm_crs_for
 
 
 @pytest.mark.parametrize(
@@ -33,8 +34,11 @@ def test_utm_zone_rejects_nonsense() -> None:
 
 @pytest.mark.parametrize("text", ["EPSG:4326", "EPSG:2263", "not a crs"])
 def test_parse_crs_needs_a_metric_projection(text: str) -> None:
-    with pytest.raises(ParameterError, match="--crs"):
+    with pytest.raises(ParameterError, match="^crs ") as err:
         parse_crs(text)
+    # The library names its parameter; the CLI names the option it comes from.
+    assert err.value.param == "crs"
+    assert err.value.message(option_name).startswith(f"--crs {text!r}: ")
 
 
 def test_parse_crs_accepts_utm() -> None:

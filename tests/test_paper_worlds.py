@@ -80,7 +80,7 @@ def test_clearance_before_and_after_smoothing(runs, world: str) -> None:  # type
     pw = scenarios.mode1() if world == "mode1" else scenarios.mode3()
     for planner in ("expanded", "improved"):
         m = runs[(world, planner)]
-        for route in (m.raw_route, m.route):
+        for route in (m.raw.route.points, m.route):
             d = min(pw.obstacle.distance(Point(p)) for p in route)
             assert d >= scenarios.SAFETY - 1.0
         assert m.metrics.clearance.min_m >= scenarios.SAFETY - 1.0
@@ -93,7 +93,7 @@ def test_clearance_before_and_after_smoothing(runs, world: str) -> None:  # type
 @pytest.mark.parametrize("world", ["mode1", "mode3"])
 def test_smoothing_makes_the_improved_route_smoother(runs, world: str) -> None:  # type: ignore[no-untyped-def]
     m = runs[(world, "improved")]
-    before, after = m.raw_metrics.smoothness, m.metrics.smoothness
+    before, after = m.raw.metrics.smoothness, m.metrics.smoothness
     assert after.point_angle_std_deg < 0.5 * before.point_angle_std_deg
     assert after.corner_angle_mean_deg > before.corner_angle_mean_deg
     # Every corner of the smoothed improved route turns by 90 degrees or less.
@@ -103,7 +103,7 @@ def test_smoothing_makes_the_improved_route_smoother(runs, world: str) -> None: 
 
 def test_improved_never_turns_back(runs) -> None:  # type: ignore[no-untyped-def]
     for world in ("mode1", "mode3"):
-        route = runs[(world, "improved")].raw_route
+        route = runs[(world, "improved")].raw.route.points
         d = np.diff(route, axis=0)
         c = np.degrees(np.arctan2(d[:, 0], d[:, 1]))
         turn = np.abs((np.diff(c) + 180.0) % 360.0 - 180.0)

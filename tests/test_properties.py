@@ -24,12 +24,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import GeometryCollection, LineString, Point, Polygon, box
 
-from usvplan.avoid.base import MLine
+from usvplan.grid.follow import MLine
 from usvplan.errors import UsvplanError
-from usvplan.gridline import segment_cells
+from usvplan.grid.line import segment_cells
 from usvplan.pipeline import MissionParams, plan_mission, true_world
 from usvplan.sensor import SensorParams
-from usvplan.sim import Vehicle
+from usvplan.params import Vehicle
 from usvplan.sweep import SweepParams
 
 from .conftest import LOCAL_CRS, vector_chart
@@ -83,8 +83,9 @@ def worlds(draw):  # type: ignore[no-untyped-def]
 
 
 def _mission(islands, unknown, planner):  # type: ignore[no-untyped-def]
+    from usvplan.grid.spec import grid_spec_for
     from usvplan.params import GridParams
-    from usvplan.world import build_world, grid_spec_for
+    from usvplan.world import build_world
 
     chart = vector_chart(islands)
     spec = grid_spec_for(AREA, GridParams(resolution_m=RES, margin_m=SENSOR + SAFETY), LOCAL_CRS)
@@ -110,14 +111,15 @@ def test_planner_invariants(world_def) -> None:  # type: ignore[no-untyped-def]
             # A world with no sailable lane is refused with a clear error; that
             # is termination too.
             continue
-        obstacle, safe, _, _ = true_world(world, GeometryCollection(unknown) if unknown else None, SENSOR)
+        truth = true_world(world, GeometryCollection(unknown) if unknown else None, SENSOR)
+        obstacle, safe = truth.obstacle, truth.safe
         spec = world.spec
-        for pts in (m.track, m.route, m.raw_route):
+        for pts in (m.track, m.route, m.raw.route.points):
             r, c = spec.rowcol(pts[:, 0], pts[:, 1])
             assert spec.contains_rc(r, c).all(), planner
             assert not obstacle[r, c].any(), f"{planner}: a position in an obstacle cell"
         if planner in ("expanded", "improved") and not obstacles.is_empty:
-            for route in (m.raw_route, m.route):
+            for route in (m.raw.route.points, m.route):
                 d = shapely.distance(LineString(route), obstacles) if len(route) > 1 else math.inf
                 assert d >= SAFETY - RES - 1e-6, f"{planner}: clearance {d:.2f} m"
         if planner == "improved":
@@ -136,13 +138,14 @@ def _check_forward(m) -> None:  # type: ignore[no-untyped-def]
     again; a bypass that ends at its leg's goal meets the next leg at the
     pattern's own corner, which is the pattern's (a known limit).
     """
-    from usvplan.metrics import as_points, course_changes_deg
+    from usvplan.geometry import as_points
+    from usvplan.metrics import course_changes_deg
 
     reported = sum(e.bypass.violations for e in m.sim.bypasses)
     sharp = 0
     where = []
-    route = m.raw_route
-    for (a, b), ev in zip(m.raw_spans, m.sim.bypasses):
+    route = m.raw.route.points
+    for (a, b), ev in zip(m.raw.route.spans, m.sim.bypasses):
         resume = ev.bypass.resume_at
         # Gap-filling legs are not in the plan: their goals are fill points.
         goal = m.plan.legs[ev.leg].end if ev.leg < len(m.plan.legs) else None
@@ -159,7 +162,7 @@ def _check_forward(m) -> None:  # type: ignore[no-untyped-def]
 
 def _check_lanes_sailed(m, world, planner, obstacle, safe) -> None:  # type: ignore[no-untyped-def]
     """Every point of a fully sailed lane, away from what blocks it, is on the track."""
-    from usvplan.metrics import as_points
+    from usvplan.geometry import as_points
 
     track = LineString(as_points(np.asarray(m.sim.path)))
     spec = world.spec

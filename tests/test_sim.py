@@ -14,16 +14,18 @@ from shapely.geometry import LineString, MultiPolygon, Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.avoid import PLANNERS
-from usvplan.avoid.base import Bypass, FollowGrid, Hit, MLine
+from usvplan.avoid.base import Bypass
+from usvplan.grid.follow import FollowGrid, Hit, MLine
 from usvplan.avoid.bug2 import Bug2
-from usvplan.gridline import segment_clear
-from usvplan.io.crs import grid_bearing_of_true_north
+from usvplan.grid.line import segment_clear
+from usvplan.crs import grid_bearing_of_true_north
 from usvplan.io.inputs import LoadedWorld
 from usvplan.params import GridParams
 from usvplan.pipeline import Mission, MissionParams, plan_mission
 from usvplan.sensor import RangeSensor, SensorParams, heading_to_au, hull_to_global, sensor_to_hull
 from usvplan.sweep import SweepParams
-from usvplan.world import GridWorld, grid_spec_for
+from usvplan.grid.spec import grid_spec_for
+from usvplan.world import GridWorld
 
 from .conftest import LOCAL_CRS
 

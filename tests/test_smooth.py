@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from shapely.geometry import box
 
-from usvplan.avoid.base import FollowGrid
+from usvplan.grid.follow import FollowGrid
 from usvplan.smooth import apex_radius, bezier_bernstein, cut_for_radius, de_casteljau, smooth_spans
 
 

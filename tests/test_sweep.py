@@ -12,7 +12,7 @@ from shapely import affinity
 from shapely.geometry import LineString, Polygon, box
 from shapely.geometry.base import BaseGeometry
 
-from usvplan.io.crs import WGS84, grid_bearing_of_true_north, transformer
+from usvplan.crs import WGS84, grid_bearing_of_true_north, transformer
 from usvplan.io.inputs import LoadedWorld
 from usvplan.sweep import Lane, SweepParams, SweepPlan, parallel_track
 from usvplan.sweep.parallel import lane_offsets, min_width_bearing

@@ -11,7 +11,10 @@ from shapely.ops import split
 
 from usvplan.errors import GridTooLargeError
 from usvplan.params import GridParams
-from usvplan.world import AreaOnLandError, ObstacleSet, dilate_mask, grid_spec_for
+from usvplan.errors import AreaOnLandError
+from usvplan.grid.dilate import dilate_mask
+from usvplan.grid.spec import grid_spec_for
+from usvplan.world import ObstacleSet
 
 from .conftest import LOCAL_CRS
 

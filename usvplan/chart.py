@@ -7,8 +7,9 @@ Two kinds exist, one per way of knowing:
   CRS (land polygons, buffered point hazards, and *walls*: lines such as
   open coastlines and piers that the vehicle cannot cross).
 * :class:`RasterChart`: a classified raster in its own pixel grid (0
-  obstacle, 1 water, 255 no data), with the georeferencing needed to warp
-  it onto the world grid (an affine transform, or ground control points).
+  obstacle, 1 water, 255 no data) with its georeferencing (an affine
+  transform, or ground control points), and the same warped onto the world
+  grid by its reader: obstacle and coverage masks.
 
 Several charts combine as a union of obstacles: a cell is an obstacle if any
 chart covering it says so, water if at least one chart covers it and none
@@ -92,6 +93,9 @@ class RasterChart:
         in the local metric CRS.
     pixel_size_m
         Approximate ground size of one pixel, metres.
+    obstacle, covered
+        On the world grid: cells that are obstacles (half or more of their
+        covered area is), and cells the chart covers.
     description
         One line on the binarisation ("palette classes: land 7,6; water 1,8").
     """
@@ -103,6 +107,8 @@ class RasterChart:
     gcps: tuple[object, ...] | None
     footprint: BaseGeometry
     pixel_size_m: float
+    obstacle: npt.NDArray[np.bool_]
+    covered: npt.NDArray[np.bool_]
     description: str = ""
     kind: Literal["raster"] = field(default="raster", init=False)
 

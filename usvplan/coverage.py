@@ -40,13 +40,13 @@ from scipy import ndimage
 from shapely.geometry import LineString, shape
 from shapely.geometry.base import BaseGeometry
 
+from usvplan.geometry import Mask, Points
+from usvplan.grid.components import EIGHT as _EIGHT
 from usvplan.world import GridWorld
 
-Mask = npt.NDArray[np.bool_]
-Points = npt.NDArray[np.float64]
 Footprint = Literal["swath", "disk"]
-
-_EIGHT = ndimage.generate_binary_structure(2, 2)
+#: The footprints a coverage can be measured with.
+FOOTPRINTS: tuple[Footprint, ...] = ("swath", "disk")
 _CHUNK = 32
 
 

@@ -14,6 +14,7 @@ pipeline records them in the report.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -52,7 +53,31 @@ class FileInputError(InputError):
 
 
 class ParameterError(InputError):
-    """An option value that cannot be used (resolution <= 0, NaN...)."""
+    """A parameter value that cannot be used (resolution <= 0, NaN...).
+
+    Parameters
+    ----------
+    param
+        The parameter as the library names it (``spacing_m``); the CLI shows
+        the option it comes from instead (``--spacing``).
+    problem
+        What is wrong, as a phrase that follows the name ("must be greater
+        than 0, not -1"). Where it names other parameters, it holds ``{}``
+        for each, filled from ``related`` in order.
+    related
+        Other parameters the problem names.
+    """
+
+    def __init__(self, param: str, problem: str, related: tuple[str, ...] = ()) -> None:
+        self.param = param
+        self.problem = problem
+        self.related = related
+        super().__init__(self.message(lambda name: name))
+
+    def message(self, name_of: Callable[[str], str]) -> str:
+        """The message with every parameter named by ``name_of`` (the CLI's option names)."""
+        problem = self.problem.format(*(name_of(r) for r in self.related)) if self.related else self.problem
+        return f"{name_of(self.param)} {problem}"
 
 
 class OutputError(InputError):
@@ -82,8 +107,16 @@ class GridTooLargeError(InputError):
         )
 
 
+class AreaOnLandError(InputError):
+    """The search area holds no free water cell."""
+
+
 class PlanningError(UsvplanError):
     """The inputs were readable but no plan could be made: exit code 1."""
+
+
+class SimulationFault(PlanningError):
+    """The simulation reached a state it should never reach (a bug to report, not a user's mistake)."""
 
 
 class UsvplanWarning(UserWarning):

@@ -24,10 +24,8 @@ import numpy.typing as npt
 from scipy import ndimage
 
 from usvplan.coverage import MissedPatch
+from usvplan.geometry import XY, Mask
 from usvplan.world import GridWorld
-
-Mask = npt.NDArray[np.bool_]
-XY = tuple[float, float]
 
 
 def gap_targets(

@@ -17,31 +17,13 @@ from scipy import ndimage
 from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
-from usvplan.gridline import segment_clear_cells
-from usvplan.avoid.base import FollowGrid
-from usvplan.world import GridSpec, ObstacleSet
-
-Mask = npt.NDArray[np.bool_]
-Points = npt.NDArray[np.float64]
+from usvplan.geometry import Mask, Points, as_points
+from usvplan.grid.follow import FollowGrid
+from usvplan.grid.spec import GridSpec
+from usvplan.world import ObstacleSet
 
 #: A course change larger than this at a route point counts as a turn.
 TURN_THRESHOLD_DEG = 30.0
-
-
-def as_points(path: list[tuple[float, float]] | Points) -> Points:
-    """A path as an ``(n, 2)`` float array with repeated points removed."""
-    p = np.asarray(path, dtype=np.float64).reshape(-1, 2)
-    if len(p) < 2:
-        return p
-    keep = np.concatenate([[True], np.any(np.abs(np.diff(p, axis=0)) > 1e-9, axis=1)])
-    return p[keep]
-
-
-def length(points: Points) -> float:
-    """Polyline length, metres."""
-    if len(points) < 2:
-        return 0.0
-    return float(np.hypot(*np.diff(points, axis=0).T).sum())
 
 
 def courses_deg(points: Points) -> npt.NDArray[np.float64]:
@@ -91,7 +73,7 @@ def simplify_clear(points: Points, tolerance: float, grid: FollowGrid) -> Points
     for a, b in zip(idx[:-1], idx[1:]):
         pa = (float(points[a, 0]), float(points[a, 1]))
         pb = (float(points[b, 0]), float(points[b, 1]))
-        if b == a + 1 or _clear(grid, pa, pb):
+        if b == a + 1 or grid.clear(pa, pb):
             out.append(points[b][None, :])
         else:
             out.append(_rdp_clear(points[a : b + 1], tolerance, grid)[1:])
@@ -119,18 +101,13 @@ def _rdp_clear(points: Points, tolerance: float, grid: FollowGrid) -> Points:
         else:
             d = np.abs((mid[:, 0] - a[0]) * seg[1] - (mid[:, 1] - a[1]) * seg[0]) / L
         k = int(np.argmax(d))
-        if d[k] <= tolerance and _clear(grid, (float(a[0]), float(a[1])), (float(b[0]), float(b[1]))):
+        if d[k] <= tolerance and grid.clear((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))):
             continue
         split = i + 1 + k
         keep[split] = True
         stack.append((i, split))
         stack.append((split, j))
     return points[keep]
-
-
-def _clear(grid: FollowGrid, p: tuple[float, float], q: tuple[float, float]) -> bool:
-    s = grid.spec
-    return segment_clear_cells(grid.cells, s.rows, s.cols, s.west, s.north, s.resolution, p, q)
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,9 @@
 """Frozen parameter sets passed between the stages, validated on construction.
 
 Units are in the names: ``_m`` metres, ``_m2`` square metres, ``_deg``
-degrees. Invalid values raise :class:`usvplan.errors.ParameterError` naming
-the CLI option, so the CLI can pass user input straight in.
+degrees, ``_kn`` knots. Each set is validated once, where it is constructed:
+invalid values raise :class:`usvplan.errors.ParameterError` naming the
+parameter (``spacing_m``), which the CLI shows as its option (``--spacing``).
 """
 
 from __future__ import annotations
@@ -12,33 +13,45 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from usvplan.errors import ParameterError
+from usvplan.units import knots_to_m_s
 
 RGB = tuple[int, int, int]
+
+#: No surface vehicle planned here goes faster: a larger figure is a typing mistake.
+MAX_SPEED_KN = 100.0
 
 #: Speck size removed from printed charts by default, square metres.
 DEFAULT_SPECK_M2 = 400.0
 
 
-def _finite(value: float, option: str) -> float:
+def require_finite(value: float, param: str) -> float:
+    """Return ``value`` as a float if it is a finite number, else raise naming ``param``."""
     if value is None or not math.isfinite(value):
-        raise ParameterError(f"{option} must be a finite number, not {value}")
+        raise ParameterError(param, f"must be a finite number, not {value}")
     return float(value)
 
 
-def require_positive(value: float, option: str) -> float:
-    """Return ``value`` if it is finite and > 0, else raise naming ``option``."""
-    v = _finite(value, option)
+def require_positive(value: float, param: str) -> float:
+    """Return ``value`` if it is finite and > 0, else raise naming ``param``."""
+    v = require_finite(value, param)
     if v <= 0:
-        raise ParameterError(f"{option} must be greater than 0, not {value:g}")
+        raise ParameterError(param, f"must be greater than 0, not {value:g}")
     return v
 
 
-def require_non_negative(value: float, option: str) -> float:
-    """Return ``value`` if it is finite and >= 0, else raise naming ``option``."""
-    v = _finite(value, option)
+def require_non_negative(value: float, param: str) -> float:
+    """Return ``value`` if it is finite and >= 0, else raise naming ``param``."""
+    v = require_finite(value, param)
     if v < 0:
-        raise ParameterError(f"{option} must be 0 or more, not {value:g}")
+        raise ParameterError(param, f"must be 0 or more, not {value:g}")
     return v
+
+
+def require_choice(value: str, choices: tuple[str, ...] | frozenset[str], param: str) -> str:
+    """Return ``value`` if it is one of ``choices``, else raise naming ``param``."""
+    if value not in choices:
+        raise ParameterError(param, f"must be one of {', '.join(sorted(choices))}, not {value!r}")
+    return value
 
 
 @dataclass(frozen=True)
@@ -92,22 +105,25 @@ class RasterOptions:
 
     def __post_init__(self) -> None:
         if self.band < 1:
-            raise ParameterError(f"--band must be 1 or more, not {self.band}")
+            raise ParameterError("band", f"must be 1 or more, not {self.band}")
         if self.threshold is not None:
-            _finite(self.threshold, "--threshold")
+            require_finite(self.threshold, "threshold")
         if self.threshold is not None and self.otsu:
-            raise ParameterError("--threshold and --otsu exclude each other")
-        if self.water_side not in ("above", "below"):
-            raise ParameterError(f"--water-side must be 'above' or 'below', not {self.water_side!r}")
+            raise ParameterError("threshold", "and {} exclude each other", ("otsu",))
+        require_choice(self.water_side, ("above", "below"), "water_side")
+        for name, values in (("water_values", self.water_values), ("land_values", self.land_values)):
+            for v in values:
+                require_finite(v, name)
         overlap = set(self.water_values) & set(self.land_values)
         if overlap:
-            raise ParameterError(f"values {sorted(overlap)} are in both --water-values and --land-values")
-        for rgb in self.land_colors + self.water_colors:
-            if len(rgb) != 3 or not all(0 <= c <= 255 for c in rgb):
-                raise ParameterError(f"colour {rgb} is not an RGB triple in 0..255")
-        require_positive(self.color_tolerance, "--color-tolerance")
+            raise ParameterError("water_values", f"and {{}} share the values {sorted(overlap)}", ("land_values",))
+        for name, colours in (("land_colors", self.land_colors), ("water_colors", self.water_colors)):
+            for rgb in colours:
+                if len(rgb) != 3 or not all(0 <= c <= 255 for c in rgb):
+                    raise ParameterError(name, f"has {rgb}, not an RGB triple in 0..255")
+        require_positive(self.color_tolerance, "color_tolerance")
         if self.min_speck_m2 is not None:
-            require_non_negative(self.min_speck_m2, "--min-speck")
+            require_non_negative(self.min_speck_m2, "min_speck_m2")
 
     @property
     def uses_values(self) -> bool:
@@ -142,8 +158,8 @@ class EncOptions:
     structures: bool = True
 
     def __post_init__(self) -> None:
-        _finite(self.min_depth_m, "--min-depth")
-        require_positive(self.hazard_radius_m, "--hazard-radius")
+        require_finite(self.min_depth_m, "min_depth_m")
+        require_positive(self.hazard_radius_m, "hazard_radius_m")
 
 
 @dataclass(frozen=True)
@@ -184,7 +200,40 @@ class GridParams:
     max_cells: int = 60_000_000
 
     def __post_init__(self) -> None:
-        require_positive(self.resolution_m, "--resolution")
-        require_non_negative(self.margin_m, "--margin")
+        require_positive(self.resolution_m, "resolution_m")
+        require_non_negative(self.margin_m, "margin_m")
         if self.max_cells < 1:
-            raise ParameterError(f"--max-cells must be 1 or more, not {self.max_cells}")
+            raise ParameterError("max_cells", f"must be 1 or more, not {self.max_cells}")
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """The vehicle's kinematics.
+
+    Attributes
+    ----------
+    speed_kn
+        Constant speed through the water, knots.
+    turn_rate_deg_s
+        Largest rate of turn, degrees per second (the paper's r in section
+        2.1); with the speed it sets the smallest turning radius.
+    """
+
+    speed_kn: float = 6.0
+    turn_rate_deg_s: float = 10.0
+
+    def __post_init__(self) -> None:
+        require_positive(self.speed_kn, "speed_kn")
+        require_positive(self.turn_rate_deg_s, "turn_rate_deg_s")
+        if self.speed_kn > MAX_SPEED_KN:
+            raise ParameterError("speed_kn", f"must be at most {MAX_SPEED_KN:g} knots, not {self.speed_kn:g}")
+
+    @property
+    def speed_m_s(self) -> float:
+        """Speed, metres per second."""
+        return knots_to_m_s(self.speed_kn)
+
+    @property
+    def turn_radius_m(self) -> float:
+        """Smallest turning radius at speed, metres."""
+        return self.speed_m_s / math.radians(self.turn_rate_deg_s)

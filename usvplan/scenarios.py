@@ -25,11 +25,12 @@ from pyproj import CRS
 from shapely.geometry import GeometryCollection, Polygon, box
 
 from usvplan.chart import VectorChart
-from usvplan.pipeline import MissionParams
+from usvplan.grid.spec import GridSpec
+from usvplan.mission import MissionParams
+from usvplan.params import Vehicle
 from usvplan.sensor import SensorParams
-from usvplan.sim import Vehicle
 from usvplan.sweep import SweepParams
-from usvplan.world import GridSpec, GridWorld, build_world
+from usvplan.world import GridWorld, build_world
 
 #: The paper's figures: hit points and bypass lengths (tables 3 and 5).
 PAPER_TABLES = {

@@ -33,10 +33,10 @@ import numpy as np
 import numpy.typing as npt
 from scipy import ndimage
 
-from usvplan.params import require_non_negative, require_positive
-from usvplan.world import GridSpec
-
-Mask = npt.NDArray[np.bool_]
+from usvplan.errors import ParameterError
+from usvplan.geometry import Mask
+from usvplan.grid.spec import GridSpec
+from usvplan.params import require_finite, require_positive
 
 
 @dataclass(frozen=True)
@@ -59,10 +59,10 @@ class SensorParams:
     rays: int | None = None
 
     def __post_init__(self) -> None:
-        require_positive(self.range_m, "--sensor-range")
-        require_non_negative(abs(self.offset_m), "sensor offset")
+        require_positive(self.range_m, "range_m")
+        require_finite(self.offset_m, "offset_m")
         if self.rays is not None and self.rays < 4:
-            raise ValueError("a scan needs 4 rays or more")
+            raise ParameterError("rays", f"must be 4 or more for a scan, not {self.rays}")
 
 
 def heading_to_au(bearing_deg: float) -> float:

@@ -26,53 +26,15 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-import numpy.typing as npt
-from scipy import ndimage
 
-from usvplan.avoid.base import XY, Avoider, Bypass, FollowGrid, Hit, MLine, first_block, into_cell, path_length
-from usvplan.errors import PlanningError
-from usvplan.gridline import reentry, segment_cells
-from usvplan.params import require_positive
+from usvplan.avoid.base import Avoider, Bypass
+from usvplan.errors import PlanningError, SimulationFault
+from usvplan.geometry import XY, Mask, bearing_deg, path_length
+from usvplan.grid.components import ObstacleLabels, component_in
+from usvplan.grid.follow import FollowGrid, Hit, MLine, first_block, into_cell
+from usvplan.grid.line import reentry, segment_cells
 from usvplan.sensor import RangeSensor
 from usvplan.sweep.base import Leg, SweepPlan
-
-Mask = npt.NDArray[np.bool_]
-
-KNOT_M_S = 1852.0 / 3600.0
-
-_FOUR = ndimage.generate_binary_structure(2, 1)
-_EIGHT = ndimage.generate_binary_structure(2, 2)
-
-
-@dataclass(frozen=True)
-class Vehicle:
-    """The vehicle's kinematics.
-
-    Attributes
-    ----------
-    speed_kn
-        Constant speed through the water, knots.
-    turn_rate_deg_s
-        Largest rate of turn, degrees per second (the paper's r in section
-        2.1); with the speed it sets the smallest turning radius.
-    """
-
-    speed_kn: float = 6.0
-    turn_rate_deg_s: float = 10.0
-
-    def __post_init__(self) -> None:
-        require_positive(self.speed_kn, "--speed")
-        require_positive(self.turn_rate_deg_s, "--turn-rate")
-
-    @property
-    def speed_m_s(self) -> float:
-        """Speed, metres per second."""
-        return self.speed_kn * KNOT_M_S
-
-    @property
-    def turn_radius_m(self) -> float:
-        """Smallest turning radius at speed, metres."""
-        return self.speed_m_s / math.radians(self.turn_rate_deg_s)
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,9 +54,7 @@ class SimWorld:
     grid: FollowGrid
     sensor: RangeSensor
     reachable: Mask
-    _labels: list[npt.NDArray[np.int32]] = field(default_factory=list, repr=False)
-    _slices: list[list[tuple[slice, slice] | None]] = field(default_factory=list, repr=False)
-    _perimeters: dict[int, int] = field(default_factory=dict, repr=False)
+    _obstacles: list[ObstacleLabels] = field(default_factory=list, repr=False)
 
     def budget_for(self, blocked_cell: int) -> int:
         """Follower steps allowed round the obstacle containing ``blocked_cell``.
@@ -103,44 +63,21 @@ class SimWorld:
         water): one loop round it needs at most one move per edge and one
         turn per edge; mode 3 sails a loop and up to half of one more.
         """
-        if not self._labels:
-            labels, _ = ndimage.label(~self.grid.mask, structure=_EIGHT)
-            self._labels.append(labels.astype(np.int32, copy=False))
-            self._slices.append(ndimage.find_objects(self._labels[0]))
-        labels = self._labels[0]
+        if not self._obstacles:
+            # Labelled on the first hit only: a plan that meets nothing never pays for it.
+            self._obstacles.append(ObstacleLabels(self.grid.mask))
         r, c = divmod(blocked_cell, self.grid.cols)
-        lab = int(labels[r, c])
-        if lab not in self._perimeters:
-            sl = self._slices[0][lab - 1] if lab > 0 else None
-            self._perimeters[lab] = _perimeter(labels, lab, sl)
-        return 4 * self._perimeters[lab] + 64
-
-
-def _perimeter(labels: npt.NDArray[np.int32], lab: int, sl: tuple[slice, slice] | None) -> int:
-    """Cell edges between component ``lab`` and cells not in it."""
-    if sl is None:
-        sl = (slice(0, labels.shape[0]), slice(0, labels.shape[1]))
-    r0 = max(sl[0].start - 1, 0)
-    r1 = min(sl[0].stop + 1, labels.shape[0])
-    c0 = max(sl[1].start - 1, 0)
-    c1 = min(sl[1].stop + 1, labels.shape[1])
-    m = np.pad(labels[r0:r1, c0:c1] == lab, 1)
-    return int(
-        np.count_nonzero(m[1:, :] != m[:-1, :]) + np.count_nonzero(m[:, 1:] != m[:, :-1])
-    )
+        return 4 * self._obstacles[0].perimeter_at(r, c) + 64
 
 
 def make_sim_world(grid: FollowGrid, sensor: RangeSensor, area_mask: Mask) -> SimWorld:
-    """Label the follow grid and keep the component with most cells in the area."""
-    labels, n = ndimage.label(grid.mask, structure=_FOUR)
-    if n == 0:
-        raise PlanningError("no water the vehicle can sail, at this safety distance, on the grid")
-    counts = np.bincount(np.where(area_mask, labels, 0).ravel(), minlength=n + 1)
-    counts[0] = 0
-    best = int(np.argmax(counts))
-    if counts[best] == 0:
+    """The simulation's world: the follow grid's component with most cells in the area is what the vehicle reaches."""
+    reachable = component_in(grid.mask, area_mask)
+    if not reachable.any():
+        if not grid.mask.any():
+            raise PlanningError("no water the vehicle can sail, at this safety distance, on the grid")
         raise PlanningError("no water the vehicle can sail inside the search area at this safety distance")
-    return SimWorld(grid=grid, sensor=sensor, reachable=np.asarray(labels == best))
+    return SimWorld(grid=grid, sensor=sensor, reachable=reachable)
 
 
 @dataclass(frozen=True)
@@ -214,6 +151,21 @@ class SimResult:
     def bypass_length_m(self) -> float:
         """Length sailed going round obstacles, metres."""
         return float(sum(e.bypass.length_m for e in self.bypasses))
+
+    def since(self, points: int, bypasses: int) -> SimResult:
+        """What was sailed after the first ``points`` path points and ``bypasses`` bypasses.
+
+        The result starts at the last of those points, and its bypass spans
+        index its own path.
+        """
+        shift = points - 1
+        return SimResult(
+            path=self.path[shift:],
+            bypass_spans=[(a - shift, b - shift) for a, b in self.bypass_spans[bypasses:]],
+            bypasses=self.bypasses[bypasses:],
+            legs=[],
+            start=self.path[shift],
+        )
 
 
 def _exit_t(sw: SimWorld, mline: MLine, hit: Hit) -> float:
@@ -297,13 +249,13 @@ def simulate(
             on_lane = abs(lane_line.side(pos)) < 1e-6 * sw.grid.spec.resolution + 1e-9 and 0.0 <= lane_line.t(pos) <= 1.0
             if math.dist(pos, a) > 1e-6 and not on_lane:
                 # The previous transit could not end on the lane: get there first.
-                status, pos = _sail(sw, avoider, MLine(pos, a), pos, k, None, path, bypass_spans, events, _bearing(a, b))
+                status, pos = _sail(sw, avoider, MLine(pos, a), pos, k, None, path, bypass_spans, events, bearing_deg(a, b))
                 if status is not None:
                     records.append(LegRecord(k, "lane", leg.lane, "stopped", status))
                     continue
             nxt = _transit_target(legs, spans, k + 1) if k + 1 < len(legs) else None
             status, pos = _sail(
-                sw, avoider, lane_line, pos, k, leg.lane, path, bypass_spans, events, None if nxt is None else _bearing(b, nxt)
+                sw, avoider, lane_line, pos, k, leg.lane, path, bypass_spans, events, None if nxt is None else bearing_deg(b, nxt)
             )
             partial = math.dist(a, leg.start) > 1e-6 or math.dist(b, leg.end) > 1e-6
             if status is not None:
@@ -322,7 +274,7 @@ def simulate(
             if nxt_lane is not None:
                 span2 = spans[nxt_lane]
                 assert span2 is not None
-                lane_bearing = _bearing(span2[0], span2[1])
+                lane_bearing = bearing_deg(span2[0], span2[1])
             status, pos = _sail(sw, avoider, MLine(pos, target), pos, k, None, path, bypass_spans, events, lane_bearing)
             records.append(LegRecord(k, "transit", None, "sailed" if status is None else "stopped", status))
     return SimResult(path=path, bypass_spans=bypass_spans, bypasses=events, legs=records, start=start)
@@ -336,10 +288,6 @@ def _transit_target(legs: list[Leg], spans: dict[int, tuple[XY, XY] | None], k: 
             if span is not None:
                 return span[0]
     return None
-
-
-def _bearing(a: XY, b: XY) -> float:
-    return math.degrees(math.atan2(b[0] - a[0], b[1] - a[1])) % 360.0
 
 
 def _sail(
@@ -364,15 +312,18 @@ def _sail(
     cur = pos
     for _ in range(int(mline.length / (0.5 * sw.grid.spec.resolution)) + 8):
         try:
+            if not sw.grid.free_at(*cur):
+                raise SimulationFault("the vehicle found itself in a blocked cell")
             hit = first_block(sw.grid, mline, cur, leg)
-        except ValueError:
-            return "the vehicle found itself in a blocked cell (a simulation fault: please report it)", cur
+        except SimulationFault as fault:
+            # Recorded as the leg's outcome, so one fault does not lose the whole plan.
+            return f"{fault} (a simulation fault: please report it)", cur
         if hit is None:
             path.append(mline.b)
             return None, mline.b
         # The last point before the hit that is not the hit itself (nudges are micrometres).
         prev = next((q for q in reversed(path) if math.dist(q, hit.point) > 1e-3), None)
-        heading = _bearing(prev, hit.point) if prev is not None else mline.bearing_deg
+        heading = bearing_deg(prev, hit.point) if prev is not None else mline.bearing_deg
         hit = dataclasses.replace(hit, t_exit=_exit_t(sw, mline, hit), next_bearing_deg=next_bearing_deg, heading_deg=heading)
         path.append(hit.point)
         first = len(path) - 1

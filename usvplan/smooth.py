@@ -29,10 +29,8 @@ from math import comb
 import numpy as np
 import numpy.typing as npt
 
-from usvplan.avoid.base import FollowGrid
-from usvplan.gridline import segment_clear_cells
-
-Points = npt.NDArray[np.float64]
+from usvplan.geometry import XY, Points
+from usvplan.grid.follow import FollowGrid
 
 #: Degrees of turn per sample of a corner curve.
 DEG_PER_SAMPLE = 7.5
@@ -94,6 +92,15 @@ class SmoothStats:
     sharp: int
     min_radius_m: float
 
+    def merged(self, more: SmoothStats) -> SmoothStats:
+        """What this and ``more`` did together."""
+        return SmoothStats(
+            corners=self.corners + more.corners,
+            relaxed=self.relaxed + more.relaxed,
+            sharp=self.sharp + more.sharp,
+            min_radius_m=min(self.min_radius_m, more.min_radius_m),
+        )
+
 
 def apex_radius(cut_m: float, turn_rad: float) -> float:
     """Tightest radius of a symmetric quadratic corner curve, metres."""
@@ -106,6 +113,63 @@ def cut_for_radius(radius_m: float, turn_rad: float) -> float:
     """The cut that gives a quadratic corner curve the apex radius ``radius_m``."""
     c = math.cos(turn_rad / 2.0)
     return radius_m * math.sin(turn_rad / 2.0) / max(c * c, 1e-6)
+
+
+def quadratic_bezier(a: XY, v: XY, b: XY, n: int) -> list[XY]:
+    """``n`` points of the quadratic Bernstein-Bezier curve with control points ``a, v, b``.
+
+    Equation (4) with N = 2, evaluated by de Casteljau's two interpolations
+    written out: ``(1-k)^2 a + 2k(1-k) v + k^2 b`` at ``k = 0, 1/(n-1), ..., 1``.
+    """
+    out = []
+    for j in range(n):
+        k = j / (n - 1)
+        w0, w1, w2 = (1 - k) * (1 - k), 2 * k * (1 - k), k * k
+        out.append((w0 * a[0] + w1 * v[0] + w2 * b[0], w0 * a[1] + w1 * v[1] + w2 * b[1]))
+    return out
+
+
+@dataclass
+class _Tally:
+    """Running counts of what smoothing did (see :class:`SmoothStats`)."""
+
+    corners: int = 0
+    relaxed: int = 0
+    sharp: int = 0
+    min_radius_m: float = math.inf
+
+    def stats(self) -> SmoothStats:
+        return SmoothStats(corners=self.corners, relaxed=self.relaxed, sharp=self.sharp, min_radius_m=self.min_radius_m)
+
+
+def _corner_curve(prev: XY, p: XY, v: XY, q: XY, grid: FollowGrid, radius_m: float, tally: _Tally) -> list[XY] | None:
+    """The curve replacing corner ``v`` (between ``p`` and ``q``), or ``None`` to leave it as it is.
+
+    ``prev`` is the last point already in the smoothed route: the curve must
+    join it, and the next point, over free cells.
+    """
+    l1, l2 = math.dist(p, v), math.dist(v, q)
+    if l1 < 1e-9 or l2 < 1e-9:
+        return None
+    u1 = ((v[0] - p[0]) / l1, (v[1] - p[1]) / l1)
+    u2 = ((q[0] - v[0]) / l2, (q[1] - v[1]) / l2)
+    turn = math.acos(max(-1.0, min(1.0, u1[0] * u2[0] + u1[1] * u2[1])))
+    if turn < math.radians(MIN_TURN_DEG):
+        return None
+    tally.corners += 1
+    cut = min(0.5 * l1, 0.5 * l2, max(cut_for_radius(radius_m, turn), grid.spec.resolution))
+    n = max(2, int(math.ceil(math.degrees(turn) / DEG_PER_SAMPLE)) + 1)
+    for attempt in range(4):
+        curve = quadratic_bezier((v[0] - cut * u1[0], v[1] - cut * u1[1]), v, (v[0] + cut * u2[0], v[1] + cut * u2[1]), n)
+        chain = [prev] + curve + [q]
+        if all(grid.clear(chain[j], chain[j + 1]) for j in range(len(chain) - 1)):
+            tally.relaxed += attempt > 0
+            tally.min_radius_m = min(tally.min_radius_m, apex_radius(cut, turn))
+            return curve
+        cut /= 2.0
+    tally.sharp += 1
+    tally.min_radius_m = 0.0
+    return None
 
 
 def smooth_spans(
@@ -131,75 +195,26 @@ def smooth_spans(
     route, spans, stats
         The smoothed route, the spans' new indices, and what was done.
     """
-    s = grid.spec
-    res = s.resolution
-    cells, rows, cols, west, north = grid.cells, s.rows, s.cols, s.west, s.north
     corner_at = np.zeros(len(route), dtype=bool)
     for a, b in spans:
         corner_at[max(a, 1) : min(b, len(route) - 2) + 1] = True
     pts_in = [(float(x), float(y)) for x, y in route]
-    out: list[tuple[float, float]] = [pts_in[0]]
+    out: list[XY] = [pts_in[0]]
     # Index, in the smoothed route, of the first and last point standing for each input point.
     first_of = np.zeros(len(route), dtype=np.int64)
     last_of = np.zeros(len(route), dtype=np.int64)
-    corners = relaxed = sharp = 0
-    min_radius = math.inf
-    min_turn = math.radians(MIN_TURN_DEG)
+    tally = _Tally()
     for i in range(1, len(route)):
         v = pts_in[i]
-        if not corner_at[i] or i == len(route) - 1:
-            first_of[i] = last_of[i] = len(out)
-            out.append(v)
-            continue
-        p, q = pts_in[i - 1], pts_in[i + 1]
-        l1, l2 = math.dist(p, v), math.dist(v, q)
-        if l1 < 1e-9 or l2 < 1e-9:
-            first_of[i] = last_of[i] = len(out)
-            out.append(v)
-            continue
-        u1 = ((v[0] - p[0]) / l1, (v[1] - p[1]) / l1)
-        u2 = ((q[0] - v[0]) / l2, (q[1] - v[1]) / l2)
-        turn = math.acos(max(-1.0, min(1.0, u1[0] * u2[0] + u1[1] * u2[1])))
-        if turn < min_turn:
-            first_of[i] = last_of[i] = len(out)
-            out.append(v)
-            continue
-        corners += 1
-        cut = min(0.5 * l1, 0.5 * l2, max(cut_for_radius(radius_m, turn), res))
-        n = max(2, int(math.ceil(math.degrees(turn) / DEG_PER_SAMPLE)) + 1)
-        curve: list[tuple[float, float]] | None = None
-        for attempt in range(4):
-            ax, ay = v[0] - cut * u1[0], v[1] - cut * u1[1]
-            bx, by = v[0] + cut * u2[0], v[1] + cut * u2[1]
-            # The quadratic Bernstein-Bezier curve (A, V, B), de Casteljau in closed form.
-            pts = []
-            for k in range(n):
-                t = k / (n - 1)
-                w0, w1, w2 = (1 - t) * (1 - t), 2 * t * (1 - t), t * t
-                pts.append((w0 * ax + w1 * v[0] + w2 * bx, w0 * ay + w1 * v[1] + w2 * by))
-            chain = [out[-1]] + pts + [q]
-            if all(
-                segment_clear_cells(cells, rows, cols, west, north, res, chain[j], chain[j + 1])
-                for j in range(len(chain) - 1)
-            ):
-                curve = pts
-                if attempt:
-                    relaxed += 1
-                break
-            cut /= 2.0
-        if curve is None:
-            sharp += 1
-            min_radius = 0.0
-            first_of[i] = last_of[i] = len(out)
-            out.append(v)
-            continue
-        min_radius = min(min_radius, apex_radius(cut, turn))
+        curve = None
+        if corner_at[i] and i < len(route) - 1:
+            curve = _corner_curve(out[-1], pts_in[i - 1], v, pts_in[i + 1], grid, radius_m, tally)
         first_of[i] = len(out)
-        out.extend(curve)
+        out.extend(curve if curve is not None else [v])
         last_of[i] = len(out) - 1
     smoothed = np.asarray(out, dtype=np.float64)
     keep = np.concatenate([[True], np.any(np.abs(np.diff(smoothed, axis=0)) > 1e-9, axis=1)])
     remap = np.cumsum(keep) - 1
     smoothed = smoothed[keep]
     new_spans = [(int(remap[first_of[a]]), int(remap[last_of[b]])) for a, b in spans]
-    return smoothed, new_spans, SmoothStats(corners=corners, relaxed=relaxed, sharp=sharp, min_radius_m=min_radius)
+    return smoothed, new_spans, tally.stats()

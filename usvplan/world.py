@@ -21,183 +21,33 @@ transform cropped to where they are. Buffering is the fast path: on the
 33 M-cell Dalian region an EDT of the whole grid costs several seconds, the
 buffer and rasterise a fraction of one (see ``benchmarks/``).
 
-Cells are square, ``resolution`` metres; row 0 is the north edge; a cell is
-inside a polygon when its centre is.
+The grid's geometry is :class:`usvplan.grid.spec.GridSpec`; raster charts
+arrive already warped onto it by their reader (:mod:`usvplan.io.raster`).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 import numpy.typing as npt
-import rasterio.crs
-import rasterio.features
-import rasterio.warp
 import shapely
-from affine import Affine
-from pyproj import CRS
-from scipy import ndimage
 from shapely.geometry import box
 from shapely.geometry.base import BaseGeometry
 
-from usvplan.chart import NODATA, OBSTACLE, Chart, RasterChart, VectorChart
-from usvplan.errors import FileInputError, GridTooLargeError, InputError, ParameterError
-from usvplan.io.crs import crs_label
-from usvplan.params import GridParams, require_non_negative
-
-Mask = npt.NDArray[np.bool_]
-
-_FOUR = ndimage.generate_binary_structure(2, 1)
+from usvplan.chart import Chart, VectorChart
+from usvplan.crs import crs_label
+from usvplan.errors import AreaOnLandError, FileInputError, ParameterError
+from usvplan.geometry import Mask
+from usvplan.grid.components import component_in
+from usvplan.grid.dilate import dilate_mask, edge_band
+from usvplan.grid.spec import GridSpec, rasterize_parts
+from usvplan.params import require_non_negative
 
 # Buffers approximate a circle by 4 * quad_segs segments; 16 keeps the
 # polygon within 0.2 % of the radius of the true disk.
 _QUAD_SEGS = 16
-
-
-class AreaOnLandError(InputError):
-    """The search area holds no free water cell."""
-
-
-@dataclass(frozen=True)
-class GridSpec:
-    """Geometry of the grid: north-up square cells in a projected CRS.
-
-    Attributes
-    ----------
-    west, north
-        Coordinates of the grid's north-west corner, metres (local CRS).
-    resolution
-        Cell size, metres.
-    rows, cols
-        Grid shape.
-    crs
-        The local metric CRS.
-    """
-
-    west: float
-    north: float
-    resolution: float
-    rows: int
-    cols: int
-    crs: CRS
-
-    @property
-    def shape(self) -> tuple[int, int]:
-        """``(rows, cols)``."""
-        return (self.rows, self.cols)
-
-    @property
-    def cells(self) -> int:
-        """Number of cells."""
-        return self.rows * self.cols
-
-    @property
-    def cell_area_m2(self) -> float:
-        """Area of one cell, square metres."""
-        return self.resolution * self.resolution
-
-    @property
-    def transform(self) -> Affine:
-        """Affine transform from (col, row) to (x, y) of cell corners."""
-        return Affine(self.resolution, 0.0, self.west, 0.0, -self.resolution, self.north)
-
-    @property
-    def bounds(self) -> tuple[float, float, float, float]:
-        """``(west, south, east, north)``, metres."""
-        return (
-            self.west,
-            self.north - self.rows * self.resolution,
-            self.west + self.cols * self.resolution,
-            self.north,
-        )
-
-    def box(self) -> BaseGeometry:
-        """The grid's outline as a polygon."""
-        return box(*self.bounds)
-
-    def rowcol(self, x: npt.ArrayLike, y: npt.ArrayLike) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
-        """Cell indices containing points (may fall outside the grid)."""
-        col = np.floor((np.asarray(x, dtype=np.float64) - self.west) / self.resolution).astype(np.int64)
-        row = np.floor((self.north - np.asarray(y, dtype=np.float64)) / self.resolution).astype(np.int64)
-        return row, col
-
-    def xy(self, row: npt.ArrayLike, col: npt.ArrayLike) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-        """Centres of cells, metres."""
-        x = self.west + (np.asarray(col, dtype=np.float64) + 0.5) * self.resolution
-        y = self.north - (np.asarray(row, dtype=np.float64) + 0.5) * self.resolution
-        return x, y
-
-    def contains_rc(self, row: npt.ArrayLike, col: npt.ArrayLike) -> npt.NDArray[np.bool_]:
-        """Whether cell indices lie on the grid."""
-        r = np.asarray(row)
-        c = np.asarray(col)
-        return (r >= 0) & (r < self.rows) & (c >= 0) & (c < self.cols)
-
-    def rasterize(self, geom: BaseGeometry | None, all_touched: bool = False) -> Mask:
-        """Cells whose centre is inside ``geom`` (or that it touches)."""
-        out = np.zeros(self.shape, dtype=bool)
-        if geom is None or geom.is_empty:
-            return out
-        parts = [g for g in shapely.get_parts(geom) if not g.is_empty]
-        if not parts:
-            return out
-        burned = rasterio.features.rasterize(
-            ((g, 1) for g in parts),
-            out_shape=self.shape,
-            transform=self.transform,
-            fill=0,
-            dtype="uint8",
-            all_touched=all_touched,
-        )
-        return burned.astype(bool)
-
-
-def grid_spec_for(area: BaseGeometry, params: GridParams, crs: CRS) -> GridSpec:
-    """The grid covering ``area`` plus the margin, aligned to whole cells.
-
-    Cell edges fall on multiples of the resolution in the local CRS, so the
-    same area gives the same grid on every run.
-
-    Raises
-    ------
-    GridTooLargeError
-        When the grid would exceed ``params.max_cells``; the error names a
-        resolution that fits.
-    """
-    res = params.resolution_m
-    spec = _spec(area.bounds, res, params.margin_m, crs)
-    if spec.cells > params.max_cells:
-        raise GridTooLargeError(spec.cells, params.max_cells, res, _fitting_resolution(area, params, crs))
-    return spec
-
-
-def _spec(bounds: tuple[float, float, float, float], res: float, margin: float, crs: CRS) -> GridSpec:
-    minx, miny, maxx, maxy = bounds
-    west = math.floor((minx - margin) / res) * res
-    east = math.ceil((maxx + margin) / res) * res
-    south = math.floor((miny - margin) / res) * res
-    north = math.ceil((maxy + margin) / res) * res
-    cols = max(int(round((east - west) / res)), 1)
-    rows = max(int(round((north - south) / res)), 1)
-    return GridSpec(west=west, north=north, resolution=res, rows=rows, cols=cols, crs=crs)
-
-
-def _fitting_resolution(area: BaseGeometry, params: GridParams, crs: CRS) -> float:
-    """The smallest 'round' resolution (1, 2, 2.5, 5 x 10^k m) whose grid fits the budget."""
-    w = area.bounds[2] - area.bounds[0] + 2 * params.margin_m
-    h = area.bounds[3] - area.bounds[1] + 2 * params.margin_m
-    guess = math.sqrt(w * h / params.max_cells)
-    exp = math.floor(math.log10(guess)) - 1
-    for _ in range(40):
-        for m in (1.0, 2.0, 2.5, 5.0):
-            r = m * 10.0**exp
-            if r >= guess * 0.99 and _spec(area.bounds, r, params.margin_m, crs).cells <= params.max_cells:
-                return float(f"{r:.6g}")
-        exp += 1
-    return float(f"{guess * 2:.3g}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -226,61 +76,18 @@ class ObstacleSet:
         their square cells (the centre-to-centre distance transform is grown
         by half a cell). The grid's edge is not included here.
         """
-        d = require_non_negative(distance_m, "distance")
+        d = require_non_negative(distance_m, "distance_m")
         out = np.zeros(spec.shape, dtype=bool)
         if len(self.polygons):
             grown = shapely.buffer(self.polygons, d, quad_segs=_QUAD_SEGS) if d > 0 else self.polygons
-            out |= _rasterize_parts(spec, grown, all_touched=False)
+            out |= rasterize_parts(spec, grown, all_touched=False)
         if len(self.walls):
             if d > 0:
-                out |= _rasterize_parts(spec, shapely.buffer(self.walls, d, quad_segs=_QUAD_SEGS), all_touched=False)
-            out |= _rasterize_parts(spec, self.walls, all_touched=True)
+                out |= rasterize_parts(spec, shapely.buffer(self.walls, d, quad_segs=_QUAD_SEGS), all_touched=False)
+            out |= rasterize_parts(spec, self.walls, all_touched=True)
         if self.mask is not None and self.mask.any():
             out |= dilate_mask(self.mask, d + spec.resolution / 2.0 if d > 0 else 0.0, spec.resolution)
         return out
-
-
-def _rasterize_parts(spec: GridSpec, parts: npt.NDArray[np.object_], all_touched: bool) -> Mask:
-    shapes = [(g, 1) for g in parts if g is not None and not g.is_empty]
-    if not shapes:
-        return np.zeros(spec.shape, dtype=bool)
-    burned = rasterio.features.rasterize(
-        shapes, out_shape=spec.shape, transform=spec.transform, fill=0, dtype="uint8", all_touched=all_touched
-    )
-    return burned.astype(bool)
-
-
-def dilate_mask(mask: Mask, distance_m: float, resolution_m: float) -> Mask:
-    """Cells whose centre is within ``distance_m`` of the centre of a ``mask`` cell.
-
-    The Euclidean distance transform runs only over the bounding box of
-    ``mask`` grown by the distance, so a few obstacle cells cost little.
-    """
-    if distance_m <= 0 or not mask.any():
-        return mask.copy()
-    pad = int(math.ceil(distance_m / resolution_m)) + 1
-    rows = np.flatnonzero(mask.any(axis=1))
-    cols = np.flatnonzero(mask.any(axis=0))
-    r0, r1 = max(int(rows[0]) - pad, 0), min(int(rows[-1]) + pad + 1, mask.shape[0])
-    c0, c1 = max(int(cols[0]) - pad, 0), min(int(cols[-1]) + pad + 1, mask.shape[1])
-    crop = mask[r0:r1, c0:c1]
-    dist = ndimage.distance_transform_edt(~crop, sampling=resolution_m)
-    out = np.zeros_like(mask)
-    out[r0:r1, c0:c1] = dist <= distance_m
-    return out
-
-
-def edge_band(spec: GridSpec, distance_m: float) -> Mask:
-    """Cells whose centre is within ``distance_m`` of the grid's outer edge."""
-    out = np.zeros(spec.shape, dtype=bool)
-    k = int(math.floor(distance_m / spec.resolution + 0.5))
-    k = max(k, 1) if distance_m > 0 else 0
-    if k:
-        out[:k, :] = True
-        out[-k:, :] = True
-        out[:, :k] = True
-        out[:, -k:] = True
-    return out
 
 
 @dataclass(frozen=True)
@@ -411,37 +218,6 @@ def _check_overlap(chart: Chart, area: BaseGeometry, spec: GridSpec) -> None:
         raise FileInputError(chart.source, "the chart does not overlap the search area")
 
 
-def _warp_raster(chart: RasterChart, spec: GridSpec) -> tuple[Mask, Mask]:
-    """Obstacle and coverage masks of a raster chart on the grid.
-
-    The obstacle fraction of the chart pixels under each cell is averaged;
-    a cell is an obstacle when half or more of its covered area is.
-    """
-    src = np.where(chart.classes == NODATA, np.nan, chart.classes == OBSTACLE).astype(np.float32)
-    dst = np.full(spec.shape, np.nan, dtype=np.float32)
-    dst_crs = rasterio.crs.CRS.from_wkt(spec.crs.to_wkt())
-    src_crs = rasterio.crs.CRS.from_wkt(chart.crs.to_wkt())
-    kwargs: dict[str, object] = {}
-    if chart.transform is not None:
-        kwargs["src_transform"] = chart.transform
-    else:
-        kwargs["gcps"] = list(chart.gcps or ())
-    rasterio.warp.reproject(
-        source=src,
-        destination=dst,
-        src_crs=src_crs,
-        src_nodata=np.nan,
-        dst_transform=spec.transform,
-        dst_crs=dst_crs,
-        dst_nodata=np.nan,
-        resampling=rasterio.warp.Resampling.average,
-        **kwargs,
-    )
-    covered = ~np.isnan(dst) & spec.rasterize(chart.footprint)
-    obstacle = covered & (np.nan_to_num(dst, nan=0.0) >= 0.5)
-    return obstacle, covered
-
-
 def build_world(area: BaseGeometry, charts: list[Chart], spec: GridSpec, safety_m: float) -> GridWorld:
     """Rasterise charts into the grid world around a search area.
 
@@ -464,9 +240,9 @@ def build_world(area: BaseGeometry, charts: list[Chart], spec: GridSpec, safety_
     InputError
         The search area holds no free water.
     """
-    safety = require_non_negative(safety_m, "--safety")
+    safety = require_non_negative(safety_m, "safety_m")
     if not charts:
-        raise ParameterError("no chart given")
+        raise ParameterError("charts", "must hold at least one chart")
     for chart in charts:
         _check_overlap(chart, area, spec)
 
@@ -482,15 +258,14 @@ def build_world(area: BaseGeometry, charts: list[Chart], spec: GridSpec, safety_
             lines = [g for g in shapely.get_parts(chart.walls) if not g.is_empty]
             polygons += polys
             walls += lines
-            obstacle |= _rasterize_parts(spec, np.asarray(polys, dtype=object), all_touched=False)
-            obstacle |= _rasterize_parts(spec, np.asarray(lines, dtype=object), all_touched=True)
+            obstacle |= rasterize_parts(spec, np.asarray(polys, dtype=object), all_touched=False)
+            obstacle |= rasterize_parts(spec, np.asarray(lines, dtype=object), all_touched=True)
             covered |= True if chart.coverage is None else spec.rasterize(chart.coverage)
             encloses |= chart.lines_enclose_land
         else:
-            obs, cov = _warp_raster(chart, spec)
-            obstacle |= obs
-            covered |= cov
-            mask_obstacles |= obs
+            obstacle |= chart.obstacle
+            covered |= chart.covered
+            mask_obstacles |= chart.obstacle
     nodata = ~covered
     free = covered & ~obstacle
     area_mask = spec.rasterize(area)
@@ -526,28 +301,3 @@ def build_world(area: BaseGeometry, charts: list[Chart], spec: GridSpec, safety_
         safety_m=safety,
         obstacles=obstacles,
     )
-
-
-def component_in(mask: Mask, area_mask: Mask) -> Mask:
-    """The 4-connected component of ``mask`` with the most cells inside ``area_mask``.
-
-    On big areas the cells are counted on a regular lattice of about a
-    million of them: labelling is exact, only the vote is sampled, and it
-    can differ from the exact count only between components of nearly equal
-    size inside the area. Empty if ``mask`` has no cell inside the area.
-    """
-    labels, n = ndimage.label(mask, structure=_FOUR)
-    if n == 0:
-        return np.zeros(mask.shape, dtype=bool)
-    inside = int(np.count_nonzero(area_mask))
-    step = max(1, int(math.sqrt(inside / 1_000_000)))
-    sub_labels = labels[::step, ::step]
-    sub_area = area_mask[::step, ::step]
-    if not sub_area.any():
-        sub_labels, sub_area = labels, area_mask
-    counts = np.bincount(np.where(sub_area, sub_labels, 0).ravel(), minlength=n + 1)
-    counts[0] = 0
-    best = int(np.argmax(counts))
-    if counts[best] == 0:
-        return np.zeros(mask.shape, dtype=bool)
-    return np.asarray(labels == best)

@@ -14,9 +14,9 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from usvplan.avoid.base import Avoider
+from usvplan.avoid.base import AvoidContext, Avoider
 from usvplan.avoid.bug2 import Bug2
-from usvplan.avoid.multimode import AvoidContext, MultiMode
+from usvplan.avoid.multimode import MultiMode
 from usvplan.errors import ParameterError
 
 PLANNERS: dict[str, Callable[[AvoidContext], Avoider]] = {
@@ -35,7 +35,7 @@ def make_avoider(name: str, ctx: AvoidContext) -> Avoider:
     try:
         factory = PLANNERS[name]
     except KeyError:
-        raise ParameterError(f"--planner must be one of {', '.join(sorted(PLANNERS))}, not {name!r}") from None
+        raise ParameterError("planner", f"must be one of {', '.join(sorted(PLANNERS))}, not {name!r}") from None
     return factory(ctx)
 
 

@@ -15,7 +15,9 @@ from __future__ import annotations
 
 from typing import Literal
 
-from usvplan.avoid.base import XY, Bypass, FollowGrid, Hit, follow_turning_back
+from usvplan.avoid.base import Bypass
+from usvplan.geometry import XY
+from usvplan.grid.follow import FollowGrid, Hit, follow_turning_back
 
 
 class Bug2:

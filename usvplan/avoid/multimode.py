@@ -47,145 +47,18 @@ turn rate (:func:`forward_only`), and is smoothed by the pipeline.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Literal
 
-import numpy as np
-from scipy import ndimage
-
-from usvplan.avoid.base import (
-    XY,
-    Bypass,
-    FollowGrid,
-    Hand,
-    Hit,
-    follow,
-    follow_turning_back,
-    path_length,
-)
-from usvplan.gridline import reentry, segment_clear_cells
-from usvplan.sensor import RangeSensor
-
-_EIGHT = ndimage.generate_binary_structure(2, 2)
-
-#: Bearing off the bow beyond which a border reaching the range limit runs out of range sideways.
-SIDEWAYS_DEG = 45.0
+from usvplan.avoid.base import AvoidContext, Bypass
+from usvplan.avoid.decision import decide_mode, measure_borders, observation_point
+from usvplan.avoid.forward import forward_only
+from usvplan.geometry import XY, path_length
+from usvplan.grid.follow import FollowGrid, Hand, Hit, follow, follow_turning_back
+from usvplan.grid.line import reentry
 
 
 @dataclass(frozen=True)
-class BorderLengths:
-    """What the sensor saw of the obstacle met.
-
-    Attributes
-    ----------
-    l_r, l_l
-        Lateral extent of its visible border to starboard and to port,
-        metres (``inf`` when the border runs out of range sideways).
-    hits
-        Rays that landed on it.
-    """
-
-    l_r: float
-    l_l: float
-    hits: int
-
-
-def measure_borders(sensor: RangeSensor, at: XY, bearing_deg: float) -> BorderLengths:
-    """Scan from ``at`` heading ``bearing_deg`` and measure L_r and L_l of the obstacle ahead."""
-    scan = sensor.scan(at[0], at[1], bearing_deg)
-    hit = scan.hit
-    if not hit.any():
-        return BorderLengths(0.0, 0.0, 0)
-    theta = np.angle(np.exp(1j * scan.theta1))  # (-pi, pi]
-    ahead = hit & (np.abs(theta) <= math.radians(SIDEWAYS_DEG))
-    pick = np.flatnonzero(ahead) if ahead.any() else np.flatnonzero(hit)
-    first = int(pick[np.argmin(np.abs(theta[pick]) if ahead.any() else scan.ranges[pick])])
-    spec = sensor.spec
-    r_m = sensor.params.range_m
-    pad = int(math.ceil(r_m / spec.resolution)) + 2
-    r0c, c0c = spec.rowcol(at[0], at[1])
-    r0, r1 = max(int(r0c) - pad, 0), min(int(r0c) + pad + 1, spec.rows)
-    c0, c1 = max(int(c0c) - pad, 0), min(int(c0c) + pad + 1, spec.cols)
-    labels, _ = ndimage.label(sensor.obstacle[r0:r1, c0:c1], structure=_EIGHT)
-    target_r, target_c = int(scan.rows[first]) - r0, int(scan.cols[first]) - c0
-    if not (0 <= target_r < labels.shape[0] and 0 <= target_c < labels.shape[1]) or labels[target_r, target_c] == 0:
-        # The ray left the grid: the grid's edge is what it met.
-        return BorderLengths(math.inf, math.inf, 1)
-    target = labels[target_r, target_c]
-    rows_ok = (scan.rows - r0 >= 0) & (scan.rows - r0 < labels.shape[0])
-    cols_ok = (scan.cols - c0 >= 0) & (scan.cols - c0 < labels.shape[1])
-    on = hit & rows_ok & cols_ok
-    on_target = np.zeros_like(hit)
-    idx = np.flatnonzero(on)
-    on_target[idx] = labels[scan.rows[idx] - r0, scan.cols[idx] - c0] == target
-    y = scan.hull_y
-    port = on_target & (y > 0)
-    stbd = on_target & (y < 0)
-    l_l = float(y[port].max()) if port.any() else 0.0
-    l_r = float((-y[stbd]).max()) if stbd.any() else 0.0
-    # Does the obstacle's visible border run out of range sideways?
-    far = on_target & (scan.ranges >= r_m - 1.5 * spec.resolution) & (np.abs(theta) >= math.radians(SIDEWAYS_DEG))
-    if (far & (y > 0)).any():
-        l_l = math.inf
-    if (far & (y < 0)).any():
-        l_r = math.inf
-    return BorderLengths(l_r=l_r, l_l=l_l, hits=int(on_target.sum()))
-
-
-def observation_point(hit: Hit, range_m: float) -> XY:
-    """Where the decision's view is taken: half the sensor range back along the M-line from the hit.
-
-    The sensor has been looking ahead all the way in; at the hit point
-    itself a vehicle hugging a jagged border sees little of it. The view is
-    taken no farther back than where this straight run began.
-    """
-    length = hit.mline.length
-    if length <= 0:
-        return hit.point
-    t = max(hit.t - 0.5 * range_m / length, hit.t_from, 0.0)
-    return hit.mline.point(t) if t < hit.t else hit.point
-
-
-def decide_mode(lengths: BorderLengths, spacing_m: float) -> Literal["1", "2", "3"]:
-    """The paper's mode from L_r, L_l and the track spacing D (ties go to mode 1)."""
-    half = spacing_m / 2.0
-    if lengths.l_r < half and lengths.l_l < half:
-        return "3"
-    if lengths.l_r >= lengths.l_l:
-        return "1"
-    return "2"
-
-
-@dataclass(frozen=True)
-class AvoidContext:
-    """What the avoiders need besides the hit and the grid.
-
-    Attributes
-    ----------
-    sensor
-        The range sensor on the true world.
-    spacing_m
-        Track spacing D, metres.
-    safety_m
-        Safety distance, metres.
-    turn_radius_m
-        The vehicle's smallest turning radius, metres.
-    patience
-        A bypass to one side that has sailed more than ``patience`` times the
-        obstacle's depth along the M-line, plus two spacings, without
-        rejoining it turns back and goes round the other side (the price the
-        global plan used to keep the obstacle in the lane).
-    """
-
-    sensor: RangeSensor
-    spacing_m: float
-    safety_m: float = 0.0
-    turn_radius_m: float = 0.0
-    patience: float = 3.0
-
-
-@dataclass
 class MultiMode:
     """The paper's multi-mode Bug, one class for its three ways of sailing.
 
@@ -205,7 +78,6 @@ class MultiMode:
     clearance: Literal["contact", "safe"]
     ctx: AvoidContext
     forward: bool = False
-    turn_rate_violations: int = field(default=0)
 
     def bypass(self, hit: Hit, grid: FollowGrid, budget: int) -> Bypass:
         """Decide the mode at the hit and go round accordingly.
@@ -256,10 +128,7 @@ class MultiMode:
             # point on the M-line, so the last leg turns onto the track.
             ml = hit.mline
             w_ = self.window_m(grid)
-            s_ = grid.spec
-
-            def clear(a: XY, b: XY) -> bool:
-                return segment_clear_cells(grid.cells, s_.rows, s_.cols, s_.west, s_.north, s_.resolution, a, b)
+            clear = grid.clear
 
             t_ahead = ml.t(leave) + w_ / max(ml.length, 1e-9)
             tail: list[XY] = []
@@ -283,7 +152,6 @@ class MultiMode:
                     break
             arriving = hit.heading_deg if hit.heading_deg is not None else bearing
             path, violations = forward_only(path, grid, arriving, self.window_m(grid), self.ctx.turn_radius_m)
-            self.turn_rate_violations += violations
             if violations:
                 notes.append(f"{violations} turn(s) beyond the turn rate where no forward way within it was clear")
         return Bypass(
@@ -341,157 +209,3 @@ def _mode3(grid: FollowGrid, hit: Hit, budget: int, turn_back: bool = True) -> t
         again = tr.cells[k:][::-1]
         hand = "left"
     return tr.cells + again[1:], x, hand
-
-
-def forward_only(
-    path: list[XY], grid: FollowGrid, bearing_deg: float, window_m: float, turn_radius_m: float
-) -> tuple[list[XY], int]:
-    """The improved Bug's forward-only sailing of a wall-following path (figure 8b).
-
-    From where it is, the vehicle steers for the farthest point of the path
-    ahead (within ``window_m`` in a straight line and four windows along the
-    path) that it can reach straight over free cells, in its forward half
-    plane and within its turn rate (a turn of at most ``d / turn_radius``
-    radians over a leg of length ``d``). It never reverses or turns on the
-    spot. Where nothing ahead fits the turn rate it takes the farthest clear
-    forward way and counts a violation. Where the path turns back on itself
-    (a dead end, or the way back after a turn-round) it makes a U-turn of
-    its turning radius into free water, to whichever side is clear; only
-    when neither is does it take the next point of the path, counting a
-    violation.
-
-    Every leg is on the grid's free cells. Without U-turns the result joins
-    the same hit and leave points through points of the same path, so it is
-    never longer than the path (triangle inequality).
-
-    Returns
-    -------
-    path, violations
-        The forward path and the number of its corners that turn more than
-        the turn rate allows over the leg after them (or over 90 degrees).
-    """
-    if len(path) < 3:
-        return path, 0
-    s = grid.spec
-    cells, rows, cols, west, north, res = grid.cells, s.rows, s.cols, s.west, s.north, s.resolution
-
-    def clear(a: XY, b: XY) -> bool:
-        return segment_clear_cells(cells, rows, cols, west, north, res, a, b)
-
-    pts = path
-    n = len(pts) - 1
-    cum = [0.0]
-    for a, b in zip(pts[:-1], pts[1:]):
-        cum.append(cum[-1] + math.dist(a, b))
-    heading = math.radians(bearing_deg)
-    out = [pts[0]]
-    pos = pts[0]
-    i = 0
-    along = 4.0 * window_m
-    radius = max(turn_radius_m, res)
-    # The path's last leg is the track the vehicle goes on with: arrive at
-    # its end on a course that can turn onto it.
-    fx, fy = pts[n][0] - pts[n - 1][0], pts[n][1] - pts[n - 1][1]
-    final_course = math.atan2(fx, fy) if math.hypot(fx, fy) > 1e-9 else None
-
-    def search(at: XY, head: float, i0: int) -> tuple[int, int]:
-        """Farthest path points ahead of ``i0`` reachable from ``at``: within the rate, and forward at all.
-
-        Scans from the far end of the look-ahead back towards ``i0`` and
-        stops at the first point within the rate: the farthest forward one
-        is met on the way.
-        """
-        px, py = at
-        j_max = i0 + 1
-        while j_max + 1 <= n and cum[j_max + 1] - cum[i0] <= along + res:
-            j_max += 1
-        best_rate = best_fwd = -1
-        for j in range(j_max, i0, -1):
-            qx, qy = pts[j]
-            d = math.hypot(qx - px, qy - py)
-            if d <= 1e-9:
-                return j, j
-            if d > window_m:
-                continue
-            course = math.atan2(qx - px, qy - py)
-            turn = abs((course - head + math.pi) % (2 * math.pi) - math.pi)
-            if j == n and final_course is not None:
-                onto = abs((final_course - course + math.pi) % (2 * math.pi) - math.pi)
-                turn = max(turn, onto)
-            if turn > math.pi / 2 + 1e-9:
-                continue
-            limit = d / turn_radius_m if turn_radius_m > 0 else math.pi
-            if best_fwd < 0 or turn <= limit + 1e-9:
-                if not clear((px, py), (qx, qy)):
-                    continue
-                if best_fwd < 0:
-                    best_fwd = j
-                if turn <= limit + 1e-9:
-                    best_rate = j
-                    break
-        return best_rate, best_fwd
-
-    while i < n:
-        best_rate, best_fwd = search(pos, heading, i)
-        if best_rate > 0:
-            nxt = best_rate
-        elif best_fwd > 0:
-            nxt = best_fwd
-        else:
-            # Turn round where the way goes back, if the water allows and the
-            # way on is then open.
-            turn_pts = _u_turn(pos, heading, radius, clear)
-            if turn_pts is not None:
-                back = (heading + math.pi) % (2 * math.pi)
-                r2, f2 = search(turn_pts[-1], back, i)
-                if f2 > 0:
-                    out.extend(turn_pts)
-                    pos = turn_pts[-1]
-                    heading = back
-                    continue
-            nxt = i + 1
-        px, py = pos
-        qx, qy = pts[nxt]
-        if math.hypot(qx - px, qy - py) > 1e-9:
-            heading = math.atan2(qx - px, qy - py)
-            out.append(pts[nxt])
-        pos = pts[nxt]
-        i = nxt
-    return out, _rate_violations(out, math.radians(bearing_deg), turn_radius_m)
-
-
-def _rate_violations(path: list[XY], heading: float, turn_radius_m: float) -> int:
-    """Corners turning more than the turn rate allows over the leg after them (and never over 90 degrees)."""
-    count = 0
-    prev = heading
-    for a, b in zip(path[:-1], path[1:]):
-        d = math.dist(a, b)
-        if d <= 1e-9:
-            continue
-        course = math.atan2(b[0] - a[0], b[1] - a[1])
-        turn = abs((course - prev + math.pi) % (2 * math.pi) - math.pi)
-        allowed = min(d / turn_radius_m if turn_radius_m > 0 else math.pi, math.pi / 2)
-        if turn > allowed + 1e-6:
-            count += 1
-        prev = course
-    return count
-
-
-def _u_turn(pos: XY, heading: float, radius: float, clear: Callable[[XY, XY], bool]) -> list[XY] | None:
-    """A half circle of ``radius`` reversing the heading, to port or starboard, if clear."""
-    fx, fy = math.sin(heading), math.cos(heading)
-    for side in (1.0, -1.0):  # +1 port (left), -1 starboard
-        # Left normal of a bearing (fx, fy) in an east/north frame is (-fy, fx).
-        nx, ny = -fy * side, fx * side
-        cx, cy = pos[0] + radius * nx, pos[1] + radius * ny
-        pts: list[XY] = []
-        for k in range(1, 13):
-            a = math.pi * k / 12.0
-            # From the vehicle (at -n from the centre) round through the forward side.
-            ox = -nx * math.cos(a) + fx * math.sin(a)
-            oy = -ny * math.cos(a) + fy * math.sin(a)
-            pts.append((cx + radius * ox, cy + radius * oy))
-        chain = [pos] + pts
-        if all(clear(chain[k], chain[k + 1]) for k in range(len(chain) - 1)):
-            return pts
-    return None

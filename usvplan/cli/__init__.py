@@ -25,7 +25,7 @@ from typing import TextIO
 import typer
 
 from usvplan import __version__
-from usvplan.errors import EXIT_FAILURE, EXIT_USAGE, UsvplanError, UsvplanWarning
+from usvplan.errors import EXIT_FAILURE, EXIT_USAGE, ParameterError, UsvplanError, UsvplanWarning
 
 app = typer.Typer(
     name="usvplan",
@@ -98,6 +98,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         warnings.showwarning = _show_warning
         try:
             result = app(args=args, prog_name="usvplan", standalone_mode=False)
+        except ParameterError as exc:
+            from usvplan.cli.options import option_name
+
+            echo_err(f"usvplan: error: {exc.message(option_name)}")
+            return exc.exit_code
         except UsvplanError as exc:
             echo_err(f"usvplan: error: {exc}")
             return exc.exit_code

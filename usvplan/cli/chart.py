@@ -12,10 +12,10 @@ import typer
 from usvplan.cli import app
 from usvplan.cli import options as o
 from usvplan.cli.messages import Messages
-from usvplan.errors import ParameterError
 from usvplan.io.atomic import OutputSet
 from usvplan.io.gridfile import write_grid_png, write_grid_tiff
 from usvplan.io.inputs import load_world
+from usvplan.params import require_choice
 from usvplan.world import GridWorld
 
 GRID_CHOICES = ("water", "reachable", "safe")
@@ -83,13 +83,18 @@ def chart_command(
     GeoTIFF and prints cells, water, land and reachable water inside the
     area to stderr.
     """
-    if grid not in GRID_CHOICES:
-        raise ParameterError(f"--grid must be one of {', '.join(GRID_CHOICES)}, not {grid!r}")
+    require_choice(grid, GRID_CHOICES, "grid")
     outputs = OutputSet(overwrite=overwrite)
     outputs.check(output)
     if png is not None:
         outputs.check(png)
-    request = o.world_request(area, charts, locals())
+    grid_p = o.grid_params(resolution=resolution, sensor_range=sensor_range, safety=safety, margin=margin, max_cells=max_cells)
+    options = o.chart_options(
+        layer=layer, band=band, water_values=water_values, land_values=land_values, threshold=threshold, otsu=otsu,
+        water_side=water_side, land_color=land_color, water_color=water_color, color_tolerance=color_tolerance,
+        min_speck=min_speck, min_depth=min_depth, hazard_radius=hazard_radius, no_structures=no_structures,
+    )
+    request = o.world_request(area, charts, options, grid_p, safety, crs, area_crs)
     say = Messages(quiet=quiet, verbose=verbose)
     with say.status("reading and rasterising the charts"):
         loaded = load_world(request)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import re
 from pathlib import Path
-from typing import Annotated, cast
+from typing import Annotated
 
 import typer
 
@@ -207,7 +207,7 @@ DEFAULT_MAX_CELLS = 60_000_000
 DEFAULT_COLOR_TOLERANCE = 40.0
 
 
-def parse_values(text: str | None, option: str) -> tuple[float, ...]:
+def parse_values(text: str | None, param: str) -> tuple[float, ...]:
     """``"1,8"`` -> ``(1.0, 8.0)``."""
     if text is None or not text.strip():
         return ()
@@ -217,14 +217,12 @@ def parse_values(text: str | None, option: str) -> tuple[float, ...]:
         try:
             v = float(item)
         except ValueError:
-            raise ParameterError(f"{option}: {item!r} is not a number") from None
-        if not math.isfinite(v):
-            raise ParameterError(f"{option}: {item!r} is not a finite number")
+            raise ParameterError(param, f"has {item!r}, which is not a number") from None
         out.append(v)
     return tuple(out)
 
 
-def parse_color(text: str, option: str) -> RGB:
+def parse_color(text: str, param: str) -> RGB:
     """``"#f4e8c1"``, ``"f4e8c1"`` or ``"244,232,193"`` -> ``(244, 232, 193)``."""
     t = text.strip()
     m = re.fullmatch(r"#?([0-9a-fA-F]{6})", t)
@@ -236,7 +234,7 @@ def parse_color(text: str, option: str) -> RGB:
         rgb = tuple(int(p) for p in parts)
         if all(0 <= c <= 255 for c in rgb):
             return (rgb[0], rgb[1], rgb[2])
-    raise ParameterError(f"{option}: {text!r} is not a colour (#rrggbb or r,g,b with 0-255)")
+    raise ParameterError(param, f"has {text!r}, which is not a colour (#rrggbb or r,g,b with 0-255)")
 
 
 def chart_options(
@@ -259,13 +257,13 @@ def chart_options(
     """Build :class:`ChartOptions` from the parsed flags (validating them)."""
     raster = RasterOptions(
         band=band,
-        water_values=parse_values(water_values, "--water-values"),
-        land_values=parse_values(land_values, "--land-values"),
+        water_values=parse_values(water_values, "water_values"),
+        land_values=parse_values(land_values, "land_values"),
         threshold=threshold,
         otsu=otsu,
         water_side=water_side,  # type: ignore[arg-type]  # validated by RasterOptions
-        land_colors=tuple(parse_color(c, "--land-color") for c in land_color or ()),
-        water_colors=tuple(parse_color(c, "--water-color") for c in water_color or ()),
+        land_colors=tuple(parse_color(c, "land_colors") for c in land_color or ()),
+        water_colors=tuple(parse_color(c, "water_colors") for c in water_color or ()),
         color_tolerance=color_tolerance,
         min_speck_m2=min_speck,
     )
@@ -273,68 +271,73 @@ def chart_options(
     return ChartOptions(layers=tuple(layer or ()), raster=raster, enc=enc)
 
 
-CHART_OPTION_NAMES = (
-    "layer",
-    "band",
-    "water_values",
-    "land_values",
-    "threshold",
-    "otsu",
-    "water_side",
-    "land_color",
-    "water_color",
-    "color_tolerance",
-    "min_speck",
-    "min_depth",
-    "hazard_radius",
-    "no_structures",
-)
-
-
-def chart_options_from(values: dict[str, object]) -> ChartOptions:
-    """:func:`chart_options` from a command's parameters (its ``locals()``)."""
-    return chart_options(**{k: values[k] for k in CHART_OPTION_NAMES})  # type: ignore[arg-type]
-
-
-def world_request(area: str, charts: list[Path], values: dict[str, object]) -> WorldRequest:
-    """The :class:`WorldRequest` of a command's parameters (its ``locals()``): charts, grid, CRS."""
-    v = values
-    safety = cast(float, v["safety"])
+def world_request(
+    area: str, charts: list[Path], options: ChartOptions, grid: GridParams, safety: float, crs: str | None, area_crs: str | None
+) -> WorldRequest:
+    """The :class:`WorldRequest` of a command's options."""
     return WorldRequest(
         area=area,
-        charts=existing_files(charts),
-        chart_options=chart_options_from(v),
-        grid=grid_params(
-            resolution=cast(float, v["resolution"]),
-            sensor_range=cast(float, v["sensor_range"]),
-            safety=safety,
-            margin=cast("float | None", v["margin"]),
-            max_cells=cast(int, v["max_cells"]),
-        ),
+        charts=tuple(str(p) for p in charts),
+        chart_options=options,
+        grid=grid,
         safety_m=safety,
-        crs=cast("str | None", v["crs"]),
-        area_crs=cast("str | None", v["area_crs"]),
+        crs=crs,
+        area_crs=area_crs,
     )
 
 
 def grid_params(*, resolution: float, sensor_range: float, safety: float, margin: float | None, max_cells: int) -> GridParams:
-    """Grid parameters; the margin is at least sensor range + safety."""
-    require_positive(resolution, "--resolution")
-    require_positive(sensor_range, "--sensor-range")
-    require_non_negative(safety, "--safety")
-    floor = sensor_range + safety
-    if margin is None:
-        m = floor
-    else:
-        m = require_non_negative(margin, "--margin")
-        if m < floor:
-            raise ParameterError(
-                f"--margin {margin:g} is less than sensor range + safety ({floor:g} m): "
-                "the vehicle going round an obstacle near the boundary would leave the grid"
-            )
-    return GridParams(resolution_m=resolution, margin_m=m, max_cells=max_cells)
+    """Grid parameters; the margin is at least sensor range + safety (its default)."""
+    floor = require_positive(sensor_range, "range_m") + require_non_negative(safety, "safety_m")
+    if margin is not None and math.isfinite(margin) and margin < floor:
+        raise ParameterError(
+            "margin_m",
+            f"{margin:g} is less than {{}} + {{}} ({floor:g} m): the vehicle going round an obstacle near "
+            "the boundary would leave the grid",
+            ("range_m", "safety_m"),
+        )
+    return GridParams(resolution_m=resolution, margin_m=floor if margin is None else margin, max_cells=max_cells)
 
 
-def existing_files(paths: list[Path]) -> tuple[str, ...]:
-    """Paths as strings (existence is checked by the readers, with one clear message)."""
-    return tuple(str(p) for p in paths)
+#: The CLI option of each library parameter, for messages (see :class:`usvplan.errors.ParameterError`).
+OPTION_OF = {
+    "spacing_m": "--spacing",
+    "angle_deg": "--angle",
+    "start": "--start",
+    "safety_m": "--safety",
+    "resolution_m": "--resolution",
+    "margin_m": "--margin",
+    "max_cells": "--max-cells",
+    "range_m": "--sensor-range",
+    "speed_kn": "--speed",
+    "turn_rate_deg_s": "--turn-rate",
+    "turn_radius_m": "--turn-radius",
+    "planner": "--planner",
+    "footprint": "--footprint",
+    "min_coverage_pct": "--min-coverage",
+    "max_route_points": "--max-route-points",
+    "band": "--band",
+    "water_values": "--water-values",
+    "land_values": "--land-values",
+    "threshold": "--threshold",
+    "otsu": "--otsu",
+    "water_side": "--water-side",
+    "land_colors": "--land-color",
+    "water_colors": "--water-color",
+    "color_tolerance": "--color-tolerance",
+    "min_speck_m2": "--min-speck",
+    "min_depth_m": "--min-depth",
+    "hazard_radius_m": "--hazard-radius",
+    "crs": "--crs",
+    "area_crs": "--area-crs",
+    "charts": "--chart",
+    "grid": "--grid",
+    "time": "--time",
+    "out": "--out",
+    "output": "-o",
+}
+
+
+def option_name(param: str) -> str:
+    """The CLI option a library parameter comes from (the parameter itself when none does)."""
+    return OPTION_OF.get(param, param)

@@ -12,17 +12,16 @@ import os
 import re
 from collections.abc import Sequence
 
-from pyproj import CRS
-
 from usvplan.chart import Chart
 from usvplan.errors import FileInputError
+from usvplan.grid.spec import GridSpec
 from usvplan.io.enc import is_enc, read_enc
 from usvplan.io.raster import is_raster, read_raster_chart
 from usvplan.io.vector import BBox, check_readable, read_vector_chart
 from usvplan.params import ChartOptions
 
 
-def read_chart(path: str, local_crs: CRS, window: BBox, options: ChartOptions) -> Chart:
+def read_chart(path: str, spec: GridSpec, window: BBox, options: ChartOptions) -> Chart:
     """Read one chart file for the grid world.
 
     Parameters
@@ -30,26 +29,27 @@ def read_chart(path: str, local_crs: CRS, window: BBox, options: ChartOptions) -
     path
         A vector coastline/land dataset, a raster chart (GeoTIFF, BSB/KAP)
         or an S-57 cell (``.000``).
-    local_crs
-        The planning CRS (metres).
+    spec
+        The world grid; its CRS is the planning CRS (metres).
     window
         The grid's bounds in the local CRS, padded: only what meets it is read.
     options
         Layer choice and the raster and ENC options.
     """
+    local_crs = spec.crs
     check_readable(path)
     if path.lower().endswith(".bsb"):
         raise FileInputError(path, _bsb_hint(path))
     if is_enc(path):
         return read_enc(path, local_crs, window, options.enc)
     if is_raster(path):
-        return read_raster_chart(path, local_crs, window, options.raster)
+        return read_raster_chart(path, spec, window, options.raster)
     return read_vector_chart(path, local_crs, window, options.layers, point_radius_m=options.enc.hazard_radius_m)
 
 
-def read_charts(paths: Sequence[str], local_crs: CRS, window: BBox, options: ChartOptions) -> list[Chart]:
+def read_charts(paths: Sequence[str], spec: GridSpec, window: BBox, options: ChartOptions) -> list[Chart]:
     """Read several charts (their obstacles are combined by the grid world)."""
-    return [read_chart(p, local_crs, window, options) for p in paths]
+    return [read_chart(p, spec, window, options) for p in paths]
 
 
 def _bsb_hint(path: str) -> str:

@@ -1,7 +1,7 @@
 """GeoJSON (RFC 7946) output of plans: routes, tracks, lanes, points and areas.
 
 Geometries arrive in WGS 84 longitude/latitude degrees; the caller
-reprojects them from the local metric CRS (:func:`usvplan.io.crs.to_crs`).
+reprojects them from the local metric CRS (:func:`usvplan.crs.to_crs`).
 This module only checks, orients, rounds and writes them.
 
 The text :func:`dumps` writes is deterministic (same collection, same bytes)

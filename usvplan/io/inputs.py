@@ -14,11 +14,12 @@ from shapely.geometry.base import BaseGeometry
 
 from usvplan.chart import Chart
 from usvplan.io.charts import read_charts
-from usvplan.io.crs import parse_crs, utm_crs_for
+from usvplan.crs import parse_crs, utm_crs_for
 from usvplan.io.vector import AreaInput, read_area
 from usvplan.params import ChartOptions, GridParams, require_non_negative
-from usvplan.errors import FileInputError
-from usvplan.world import AreaOnLandError, GridSpec, GridWorld, build_world, grid_spec_for
+from usvplan.errors import AreaOnLandError, FileInputError
+from usvplan.grid.spec import GridSpec, grid_spec_for
+from usvplan.world import GridWorld, build_world
 
 
 @dataclass(frozen=True)
@@ -85,7 +86,7 @@ def load_world(req: WorldRequest) -> LoadedWorld:
     # safety expansion onto it.
     pad = safety + 2 * spec.resolution
     window = (west - pad, south - pad, east + pad, north + pad)
-    charts = read_charts(req.charts, crs, window, req.chart_options)
+    charts = read_charts(req.charts, spec, window, req.chart_options)
     try:
         world = build_world(area_local, charts, spec, safety)
     except AreaOnLandError:

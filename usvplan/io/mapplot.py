@@ -21,7 +21,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import FancyArrow, Patch, Rectangle
 
-from usvplan.pipeline import Mission
+from usvplan.mission import Mission
 
 WIDTH_PX, HEIGHT_PX, DPI = 1600, 1200, 100
 _MAX_IMAGE = 1600

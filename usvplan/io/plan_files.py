@@ -1,5 +1,8 @@
 """A mission's files: ``route.geojson``, ``route.gpx`` and ``report.json``.
 
+They take the typed results (:class:`usvplan.mission.Mission`,
+:class:`usvplan.report.Report`), never the pipeline's internals.
+
 Everything arrives in the local metric CRS and is converted to WGS 84 here,
 once. Outputs are deterministic for the same inputs (no wall-clock time in
 GeoJSON or GPX unless asked for; the report's ``runtime_s`` is the one
@@ -13,8 +16,10 @@ import hashlib
 import json
 import math
 import os
-from collections.abc import Mapping, Sequence
+import sys
+from collections.abc import Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, TextIO
 
 import numpy as np
@@ -24,42 +29,15 @@ from shapely.geometry import LineString, Point
 from shapely.geometry.base import BaseGeometry
 
 from usvplan import __version__
-from usvplan.io.crs import WGS84, crs_label, to_crs, transformer
+from usvplan.io.atomic import OutputSet
+from usvplan.io.mapplot import write_map
+from usvplan.io.report_md import write_report_md
+from usvplan.errors import ParameterError
+from usvplan.crs import WGS84, crs_label, to_crs, transformer
 from usvplan.io.geojson import STYLE, dumps, feature_collection
 from usvplan.io.gpx import GpxWaypoint, write_gpx
-from usvplan.coverage import Coverage
-from usvplan.pipeline import Mission, PathMetrics
-from usvplan.sim import KNOT_M_S
-
-XY = tuple[float, float]
-
-
-@dataclass(frozen=True)
-class RunInfo:
-    """What the report says about how the mission was asked for.
-
-    Attributes
-    ----------
-    area
-        The area file as given.
-    charts
-        The chart files as given.
-    unknown
-        The unknown-obstacle file, if any.
-    crs
-        The planning CRS.
-    chart_descriptions
-        One line per chart on what was read.
-    warnings
-        Warnings raised while planning.
-    """
-
-    area: str
-    charts: tuple[str, ...]
-    unknown: str | None
-    crs: CRS
-    chart_descriptions: tuple[str, ...] = ()
-    warnings: tuple[str, ...] = ()
+from usvplan.mission import Mission
+from usvplan.report import Report, RunInfo, build_report, rounded
 
 
 def _lonlat(points: npt.ArrayLike, crs: CRS) -> npt.NDArray[np.float64]:
@@ -68,17 +46,6 @@ def _lonlat(points: npt.ArrayLike, crs: CRS) -> npt.NDArray[np.float64]:
         return p
     lon, lat = transformer(crs, WGS84).transform(p[:, 0], p[:, 1])
     return np.column_stack([lon, lat])
-
-
-def _pt(p: XY | None, crs: CRS) -> list[float] | None:
-    if p is None:
-        return None
-    lon, lat = _lonlat([p], crs)[0]
-    return [round(float(lon), 7), round(float(lat), 7)]
-
-
-def _r(v: float, nd: int = 1) -> float | None:
-    return None if v is None or not math.isfinite(v) else round(float(v), nd)
 
 
 def guid_seed(mission: Mission, info: RunInfo) -> str:
@@ -115,8 +82,8 @@ def mission_features(mission: Mission, crs: CRS) -> dict[str, Any]:
         props: dict[str, Any] = {
             "kind": "lane",
             "number": lane.number,
-            "offset_m": _r(lane.offset_m),
-            "length_m": _r(lane.length_m),
+            "offset_m": rounded(lane.offset_m),
+            "length_m": rounded(lane.length_m),
             "status": "planned" if lane.skipped is None else "skipped",
         }
         if lane.skipped is not None:
@@ -132,8 +99,8 @@ def mission_features(mission: Mission, crs: CRS) -> dict[str, Any]:
                     "kind": "route",
                     "name": "search route",
                     "planner": m.params.planner,
-                    "length_m": _r(m.metrics.length_m),
-                    "duration_s": _r(m.metrics.duration_s),
+                    "length_m": rounded(m.metrics.length_m),
+                    "duration_s": rounded(m.metrics.duration_s),
                     **STYLE["route"],
                 },
             )
@@ -146,7 +113,7 @@ def mission_features(mission: Mission, crs: CRS) -> dict[str, Any]:
         feats.append(
             (
                 to_crs(poly, crs, WGS84),
-                {"kind": "missed_area", "number": k, "area_m2": _r(poly.area), **STYLE["missed_area"]},
+                {"kind": "missed_area", "number": k, "area_m2": rounded(poly.area), **STYLE["missed_area"]},
             )
         )
     for k, ev in enumerate(m.sim.bypasses, start=1):
@@ -157,7 +124,7 @@ def mission_features(mission: Mission, crs: CRS) -> dict[str, Any]:
             "mode": bp.mode,
             "side": bp.side,
             "outcome": bp.outcome,
-            "length_m": _r(bp.length_m),
+            "length_m": rounded(bp.length_m),
         }
         feats.append((Point(_lonlat([ev.hit], crs)[0]), {"kind": "hit_point", **common, **STYLE["hit_point"]}))
         if bp.leave is not None:
@@ -209,175 +176,99 @@ def write_mission_gpx(
     )
 
 
-def report(mission: Mission, info: RunInfo, runtime_s: float, route_names: Sequence[str] = ()) -> dict[str, Any]:
-    """The mission report as plain data (``report.json``).
-
-    Lengths in metres, times in seconds, areas in square metres, angles in
-    degrees, positions ``[lon, lat]`` WGS 84.
-    """
-    m = mission
-    crs = info.crs
-    w = m.world
-    stats = w.stats()
-    plan = m.plan
-    skipped = [{"lane": lane.number, "reason": lane.skipped} for lane in plan.lanes if lane.skipped is not None]
-    legs = [
-        {"leg": r.index, "kind": r.kind, "lane": r.lane, "status": r.status, "reason": r.reason}
-        for r in m.sim.legs
-        if r.status != "sailed"
-    ]
-    bypasses = []
-    for k, ev in enumerate(m.sim.bypasses, start=1):
-        bp = ev.bypass
-        bypasses.append(
-            {
-                "bypass": k,
-                "leg": ev.leg,
-                "lane": ev.lane,
-                "hit_point": _pt(ev.hit, crs),
-                "leave_point": _pt(bp.leave, crs),
-                "mode": bp.mode,
-                "side": bp.side,
-                "l_r_m": _r(bp.l_r_m) if bp.l_r_m is not None else None,
-                "l_l_m": _r(bp.l_l_m) if bp.l_l_m is not None else None,
-                "length_m": _r(bp.length_m),
-                "outcome": bp.outcome,
-                "steps": bp.steps,
-            }
-        )
-    sweep = m.params.sweep
-    final = _metrics_dict(m.metrics, m, crs)
-    return {
-        "usvplan": __version__,
-        "inputs": {
-            "area": info.area,
-            "charts": list(info.charts),
-            "unknown": info.unknown,
-            "chart_notes": list(info.chart_descriptions),
-        },
-        "parameters": {
-            "spacing_m": _r(sweep.spacing_m, 3),
-            "sensor_range_m": _r(m.params.sensor.range_m, 3),
-            "safety_m": _r(w.safety_m, 3),
-            "resolution_m": _r(w.spec.resolution, 3),
-            "crs": crs_label(crs),
-            "planner": m.params.planner,
-            "smoothing": m.smoothing is not None,
-            "angle_deg": _r(plan.bearing_deg, 3),
-            "angle_given": sweep.angle_deg is not None,
-            "speed_kn": _r(m.params.vehicle.speed_kn, 3),
-            "turn_rate_deg_s": _r(m.params.vehicle.turn_rate_deg_s, 3),
-            "turn_radius_m": _r(m.turn_radius_m, 3),
-            "start": _pt(sweep.start, crs),
-            "seed": m.params.seed,
-        },
-        "grid": {k: v for k, v in stats.as_dict().items() if k not in ("crs", "safety_m", "resolution_m")},
-        "csp": _pt(plan.csp, crs),
-        "path": {
-            **final["path"],
-            "speed_m_s": _r(m.params.vehicle.speed_kn * KNOT_M_S, 4),
-            "route_points": int(len(m.route)),
-            "gpx_route_points": int(len(m.gpx_route)),
-            "gpx_routes": len(route_names),
-            "gpx_route_names": _abridged(list(route_names)),
-        },
-        "smoothness": final["smoothness"],
-        "safety": {**final["safety"], "safety_m": _r(w.safety_m, 3)},
-        "turning": {
-            "turn_radius_m": _r(m.turn_radius_m, 3),
-            "min_radius_m": _r(m.smoothing.min_radius_m, 3) if m.smoothing is not None else None,
-            "satisfied": bool(m.smoothing is not None and m.smoothing.min_radius_m >= m.turn_radius_m - 1e-9),
-            "corners_smoothed": m.smoothing.corners if m.smoothing is not None else 0,
-            "corners_relaxed": m.smoothing.relaxed if m.smoothing is not None else 0,
-            "corners_sharp": m.smoothing.sharp if m.smoothing is not None else 0,
-            "max_turn_deg": _r(180.0 - final["smoothness"]["corner_angle_min_deg"], 3)
-            if final["smoothness"]["corner_angle_min_deg"] is not None
-            else None,
-        },
-        "before_smoothing": _metrics_dict(m.raw_metrics, m, crs) if m.smoothing is not None else None,
-        "lanes": {
-            "count": len(plan.lanes),
-            "sailed": len(plan.sailed_lanes),
-            "split_at_land": plan.split,
-            "obstacles_kept_in_lanes": plan.bridged,
-            "skipped": skipped,
-            "legs_not_fully_sailed": legs,
-            "planned_length_m": _r(sum(lane.length_m for lane in plan.lanes)),
-        },
-        "coverage": coverage_dict(m.coverage, m.coverage_before_fill, len(m.fill_points)),
-        "bypasses": bypasses,
-        "warnings": list(info.warnings),
-        "runtime_s": {k: round(v, 3) for k, v in {"total": runtime_s, **m.timings_s}.items()},
-    }
-
-
-def coverage_dict(cov: Coverage, before: Coverage | None, fill_points: int) -> dict[str, Any]:
-    """The report's ``coverage`` section."""
-
-    def one(c: Coverage) -> dict[str, Any]:
-        return {
-            "percent": _r(c.percent, 3),
-            "reachable_water_m2": _r(c.reachable_water_m2),
-            "covered_m2": _r(c.covered_m2),
-            "missed_m2": _r(c.missed_m2),
-            "unreachable_water_m2": _r(c.unreachable_water_m2),
-            "missed_areas": {"count": c.missed_count, "largest_m2": _r(c.missed_largest_m2), "patches_any_size": c.missed_count_all},
-        }
-
-    return {
-        **one(cov),
-        "footprint": cov.footprint,
-        "footprint_radius_m": _r(cov.radius_m, 3),
-        "iamsar": {
-            "sweep_width_m": _r(cov.sweep_width_m, 3),
-            "track_spacing_m": _r(cov.spacing_m, 3),
-            "coverage_factor": _r(cov.coverage_factor, 4),
-            "pod_inverse_cube": _r(cov.pod_ideal, 4),
-            "pod_random_search": _r(cov.pod_random, 4),
-            "pod_curves": {
-                "pod_inverse_cube": "ideal, erf(sqrt(pi)/2 C)",
-                "pod_random_search": "random search, 1 - exp(-C)",
-            },
-        },
-        "gap_filling": {"points": fill_points, "before": one(before) if before is not None else None},
-    }
-
-
-def _abridged(names: list[str]) -> list[str]:
-    """The first three and the last of a long list."""
-    return names if len(names) <= 4 else names[:3] + ["..."] + names[-1:]
-
-
-def _metrics_dict(mt: PathMetrics, m: Mission, crs: CRS) -> dict[str, Any]:
-    sm = mt.smoothness
-    return {
-        "path": {
-            "length_m": _r(mt.length_m),
-            "bypass_length_m": _r(mt.bypass_length_m),
-            "hit_points": mt.hit_points,
-            "turns": mt.turns,
-            "duration_s": _r(mt.duration_s),
-            "outside_area_length_m": _r(mt.outside.length_m),
-            "outside_area_max_m": _r(mt.outside.max_distance_m),
-        },
-        "smoothness": {
-            "point_angle_std_deg": _r(sm.point_angle_std_deg, 4),
-            "point_angle_var_deg2": _r(sm.point_angle_var_deg2, 4),
-            "course_angle_std_deg": _r(sm.course_angle_std_deg, 4),
-            "course_angle_var_deg2": _r(sm.course_angle_var_deg2, 4),
-            "corner_angle_mean_deg": _r(sm.corner_angle_mean_deg, 3),
-            "corner_angle_min_deg": _r(sm.corner_angle_min_deg, 3),
-            "points": sm.points,
-        },
-        "safety": {
-            "min_clearance_m": _r(mt.clearance.min_m, 2),
-            "min_clearance_at": _pt(mt.clearance.at, crs),
-        },
-    }
-
-
-def write_report(path: str | os.PathLike[str], data: Mapping[str, Any]) -> None:
+def write_report(path: str | os.PathLike[str], report: Report) -> None:
     """Write the report as indented JSON with a trailing newline."""
     with open(path, "w", encoding="utf-8", newline="\n") as fh:
-        json.dump(data, fh, indent=2, ensure_ascii=False, allow_nan=False)
+        json.dump(report.as_dict(), fh, indent=2, ensure_ascii=False, allow_nan=False)
         fh.write("\n")
+
+
+#: The files ``--out DIR`` gets, the map last (``--no-map`` drops it).
+FOLDER_FILES = ("route.geojson", "route.gpx", "report.json", "report.md", "map.png")
+
+
+@dataclass(frozen=True)
+class GpxOptions:
+    """How the GPX route is written.
+
+    Attributes
+    ----------
+    max_route_points
+        Split the route into chained routes of at most this many points (2 or more).
+    time
+        Start time for the track's times, or ``None`` for no time at all.
+    """
+
+    max_route_points: int = 250
+    time: _dt.datetime | None = None
+
+    def __post_init__(self) -> None:
+        if self.max_route_points < 2:
+            raise ParameterError("max_route_points", f"must be 2 or more, not {self.max_route_points}")
+
+
+@dataclass(frozen=True)
+class PlanFiles:
+    """Where a plan's files go.
+
+    Attributes
+    ----------
+    folder
+        ``--out DIR``: every file of :data:`FOLDER_FILES` in it, or ``None``.
+    geojson
+        ``-o FILE``: the GeoJSON to a file, or to stdout with ``-``; or ``None``.
+    map
+        Draw ``map.png`` in the folder.
+    """
+
+    folder: Path | None = None
+    geojson: str | None = None
+    map: bool = True
+
+    def __post_init__(self) -> None:
+        if self.folder is None and self.geojson is None:
+            raise ParameterError("out", "or {} is needed: --out DIR for the files, -o - for GeoJSON on stdout", ("output",))
+
+    def targets(self, outputs: OutputSet) -> dict[str, Path]:
+        """The output paths by role, each checked now, before any work (exists, writable)."""
+        out: dict[str, Path] = {}
+        if self.folder is not None:
+            for name in FOLDER_FILES if self.map else FOLDER_FILES[:-1]:
+                out[name] = outputs.check(self.folder / name)
+        if self.geojson is not None and self.geojson != "-":
+            out["-o"] = outputs.check(self.geojson)
+        return out
+
+
+def write_plan(
+    outputs: OutputSet, targets: Mapping[str, Path], files: PlanFiles, mission: Mission, info: RunInfo, gpx: GpxOptions, runtime_s: float
+) -> Report:
+    """Write every file of a plan at once (all or none), then the GeoJSON to stdout if asked; return the report."""
+    crs = info.crs
+    with outputs.transaction():
+        route_names: list[str] = []
+        if "route.gpx" in targets:
+            route_names = write_mission_gpx(
+                outputs.stage(targets["route.gpx"]), mission, info, max_route_points=gpx.max_route_points, time=gpx.time
+            )
+        for key in ("route.geojson", "-o"):
+            if key in targets:
+                write_mission_geojson(outputs.stage(targets[key]), mission, crs)
+        report = build_report(mission, info, runtime_s, route_names)
+        if "report.json" in targets:
+            write_report(outputs.stage(targets["report.json"]), report)
+        if "report.md" in targets:
+            write_report_md(outputs.stage(targets["report.md"]), report)
+        if "map.png" in targets:
+            write_map(outputs.stage(targets["map.png"]), mission, _map_title(mission, info))
+    if files.geojson == "-":
+        write_mission_geojson(sys.stdout, mission, crs)
+        sys.stdout.flush()
+    return report
+
+
+def _map_title(m: Mission, info: RunInfo) -> str:
+    return (
+        f"{os.path.basename(info.area)}: {m.params.planner}, "
+        f"coverage {m.coverage.percent:.2f} %, route {m.metrics.length_m / 1000:.1f} km"
+    )

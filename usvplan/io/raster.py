@@ -1,10 +1,10 @@
 """Raster charts: GeoTIFFs and BSB/KAP raster nautical charts, through rasterio.
 
 A raster chart is read in its own pixel grid, binarised there (where chart
-text is crisp; see :mod:`usvplan.binarize`) and handed on as a
-:class:`~usvplan.chart.RasterChart` that the grid world warps onto its cells,
-by the affine transform or, for charts georeferenced only by ground control
-points (many BSB charts), by a polynomial fitted to the GCPs.
+text is crisp; see :mod:`usvplan.binarize`), warped onto the world grid by
+the affine transform or, for charts georeferenced only by ground control
+points (many BSB charts), by a polynomial fitted to the GCPs, and handed on
+as a :class:`~usvplan.chart.RasterChart`.
 """
 
 from __future__ import annotations
@@ -17,6 +17,8 @@ import warnings
 import numpy as np
 import numpy.typing as npt
 import rasterio
+import rasterio.crs
+import rasterio.warp
 import shapely
 from affine import Affine
 from pyproj import CRS
@@ -27,9 +29,11 @@ from shapely.geometry import Polygon, box
 from shapely.geometry.base import BaseGeometry
 
 from usvplan import binarize
-from usvplan.chart import NODATA, RasterChart
+from usvplan.chart import NODATA, OBSTACLE, RasterChart
+from usvplan.crs import WGS84, to_crs
 from usvplan.errors import FileInputError, UsvplanWarning
-from usvplan.io.crs import WGS84, to_crs
+from usvplan.geometry import Mask
+from usvplan.grid.spec import GridSpec
 from usvplan.params import RasterOptions
 
 BBox = tuple[float, float, float, float]
@@ -63,21 +67,22 @@ def _georeferencing(ds: rasterio.DatasetReader, path: str) -> tuple[CRS, Affine 
     raise FileInputError(path, "has no georeferencing (no CRS with a transform, and no ground control points)")
 
 
-def read_raster_chart(path: str, local_crs: CRS, window: BBox, options: RasterOptions) -> RasterChart:
-    """Read and binarise a raster chart.
+def read_raster_chart(path: str, spec: GridSpec, window: BBox, options: RasterOptions) -> RasterChart:
+    """Read and binarise a raster chart, and warp it onto the grid.
 
     Parameters
     ----------
     path
         GeoTIFF, BSB/KAP or any raster GDAL reads.
-    local_crs
-        The planning CRS.
+    spec
+        The world grid (its CRS is the planning CRS).
     window
         Grid bounds in the local CRS; rasters with an affine transform are
         read only over this window.
     options
         Binarisation options.
     """
+    local_crs = spec.crs
     with open_raster(path) as ds:
         crs, transform, gcps = _georeferencing(ds, path)
         if options.band > ds.count:
@@ -109,6 +114,7 @@ def read_raster_chart(path: str, local_crs: CRS, window: BBox, options: RasterOp
         min_px = int(speck_m2 / (pixel_size_m * pixel_size_m))
         classes, land_specks, water_specks = binarize.remove_specks(classes, min_px)
         description += f"; {land_specks} land specks and {water_specks} water holes under {speck_m2:g} m2 removed"
+    obstacle, covered = warp_to_grid(classes, crs, transform, gcps, footprint, spec)
     return RasterChart(
         source=path,
         classes=classes,
@@ -117,8 +123,46 @@ def read_raster_chart(path: str, local_crs: CRS, window: BBox, options: RasterOp
         gcps=gcps,
         footprint=footprint,
         pixel_size_m=pixel_size_m,
+        obstacle=obstacle,
+        covered=covered,
         description=description,
     )
+
+
+def warp_to_grid(
+    classes: npt.NDArray[np.uint8],
+    crs: CRS,
+    transform: Affine | None,
+    gcps: tuple[object, ...] | None,
+    footprint: BaseGeometry,
+    spec: GridSpec,
+) -> tuple[Mask, Mask]:
+    """Obstacle and coverage masks of a classified raster on the grid.
+
+    The obstacle fraction of the chart pixels under each cell is averaged;
+    a cell is an obstacle when half or more of its covered area is.
+    """
+    src = np.where(classes == NODATA, np.nan, classes == OBSTACLE).astype(np.float32)
+    dst = np.full(spec.shape, np.nan, dtype=np.float32)
+    kwargs: dict[str, object] = {}
+    if transform is not None:
+        kwargs["src_transform"] = transform
+    else:
+        kwargs["gcps"] = list(gcps or ())
+    rasterio.warp.reproject(
+        source=src,
+        destination=dst,
+        src_crs=rasterio.crs.CRS.from_wkt(crs.to_wkt()),
+        src_nodata=np.nan,
+        dst_transform=spec.transform,
+        dst_crs=rasterio.crs.CRS.from_wkt(spec.crs.to_wkt()),
+        dst_nodata=np.nan,
+        resampling=rasterio.warp.Resampling.average,
+        **kwargs,
+    )
+    covered = ~np.isnan(dst) & spec.rasterize(footprint)
+    obstacle = covered & (np.nan_to_num(dst, nan=0.0) >= 0.5)
+    return obstacle, covered
 
 
 def parse_cutline(text: str) -> Polygon | None:

@@ -1,6 +1,6 @@
 """``report.md``: the plan as a search coordinator reads it.
 
-Built from the same figures as ``report.json`` (:func:`usvplan.io.plan_files.report`),
+Built from the same typed report as ``report.json`` (:class:`usvplan.report.Report`),
 in words and tables, with no run time in it, so the same inputs give the
 same text.
 """
@@ -8,8 +8,8 @@ same text.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
-from typing import Any
+
+from usvplan.report import BypassNote, Report
 
 MAX_BYPASS_ROWS = 30
 
@@ -41,103 +41,121 @@ def _lonlat(p: list[float] | None) -> str:
     return f"{abs(lat):.5f}° {'N' if lat >= 0 else 'S'}, {abs(lon):.5f}° {'E' if lon >= 0 else 'W'}"
 
 
-def render(report: Mapping[str, Any]) -> str:
+def render(report: Report) -> str:
     """The Markdown text of a report."""
-    p = report["parameters"]
-    g = report["grid"]
-    path = report["path"]
-    cov = report["coverage"]
-    iam = cov["iamsar"]
-    lanes = report["lanes"]
-    safety = report["safety"]
-    turning = report["turning"]
-    lines: list[str] = []
-    area_name = os.path.basename(str(report["inputs"]["area"]))
-    lines += [
+    area_name = os.path.basename(report.inputs.area)
+    p = report.parameters
+    lines = [
         f"# Search plan: {area_name}",
         "",
-        f"Planned by usvplan {report['usvplan']} with the **{p['planner']}** planner"
-        + (" (Bezier-smoothed)" if p["smoothing"] else "")
+        f"Planned by usvplan {report.usvplan} with the **{p.planner}** planner"
+        + (" (Bezier-smoothed)" if p.smoothing else "")
         + ". Not for navigation: check every route against an official chart.",
         "",
-        "## Search",
-        "",
-        "| | |",
-        "|---|---|",
-        f"| Search area | {_km2(g['area_m2'])} ({p['crs']}, {p['resolution_m']:g} m cells) |",
-        f"| Charts | {', '.join(os.path.basename(c) for c in report['inputs']['charts'])} |",
     ]
-    if report["inputs"].get("unknown"):
-        lines.append(f"| Unknown obstacles (sensor only) | {os.path.basename(report['inputs']['unknown'])} |")
-    lines += [
-        f"| Pattern | parallel track, {lanes['sailed']} of {lanes['count']} lanes sailed, spacing {p['spacing_m']:g} m, "
-        f"first course {p['angle_deg']:.1f}° true |",
-        f"| Commence search point | {_lonlat(report.get('csp'))} |",
-        f"| Vehicle | {p['speed_kn']:g} kn, turn rate {p['turn_rate_deg_s']:g}°/s (radius {p['turn_radius_m']:.1f} m), "
-        f"safety distance {p['safety_m']:g} m |",
-        f"| Sensor | range {p['sensor_range_m']:g} m |",
-        "",
-        "## Coverage",
-        "",
-        "| | |",
-        "|---|---|",
-        f"| Reachable water in the area | {_km2(cov['reachable_water_m2'])} |",
-        f"| Searched (within {cov['footprint_radius_m']:g} m of the route, {cov['footprint']}) | "
-        f"{_km2(cov['covered_m2'])}, **{_pct(cov['percent'])}** |",
-        f"| Missed | {_km2(cov['missed_m2'])}: {cov['missed_areas']['count']} patches drawn on the map, "
-        f"largest {_km2(cov['missed_areas']['largest_m2'])} |",
-        f"| Water cut off from the area's sea (not searched) | {_km2(cov['unreachable_water_m2'])} |",
-    ]
-    fill = cov["gap_filling"]
-    if fill["before"] is not None:
-        lines.append(f"| Before gap-filling | {_pct(fill['before']['percent'])} ({fill['points']} gap-filling points sailed) |")
-    lines += [
-        f"| Sweep width W, track spacing S, coverage factor C = W/S | {iam['sweep_width_m']:.1f} m, "
-        f"{iam['track_spacing_m']:.1f} m, {iam['coverage_factor']:.2f} |",
-        f"| Probability of detection, inverse cube (ideal) | {100 * iam['pod_inverse_cube']:.0f} % |",
-        f"| Probability of detection, random search | {100 * iam['pod_random_search']:.0f} % |",
-        "",
-        "## Route",
-        "",
-        "| | |",
-        "|---|---|",
-        f"| Length | {path['length_m'] / 1000:.2f} km |",
-        f"| Time at {p['speed_kn']:g} kn | {_duration(path['duration_s'])} |",
-        f"| Obstacles met | {path['hit_points']} (bypasses {path['bypass_length_m'] / 1000:.2f} km) |",
-        f"| Turns over 30° | {path['turns']} |",
-        f"| Closest approach to an obstacle | {_m(safety['min_clearance_m'], 1)} (safety distance {safety['safety_m']:g} m) |",
-        f"| Sharpest turn | {turning['max_turn_deg'] if turning['max_turn_deg'] is not None else '-'}° |",
-        f"| Turning radius {turning['turn_radius_m']:g} m held | {'yes' if turning['satisfied'] else 'no'} |",
-        f"| Outside the search area | {path['outside_area_length_m'] / 1000:.2f} km, at most {_m(path['outside_area_max_m'])} |",
-        f"| GPX | {path['gpx_routes']} chained routes, {path['gpx_route_points']} points |",
-        "",
-    ]
-    byp = report["bypasses"]
-    if byp:
-        lines += [
-            "## Obstacles met",
-            "",
-            "| # | lane | mode | side | L_r | L_l | bypass | outcome |",
-            "|---|---|---|---|---|---|---|---|",
-        ]
-        for b in byp[:MAX_BYPASS_ROWS]:
-            lines.append(
-                f"| {b['bypass']} | {b['lane'] if b['lane'] is not None else 'transit'} | {b['mode']} | {b['side']} | "
-                f"{_m(b['l_r_m']) if b['l_r_m'] is not None else '∞' if b['mode'] in ('1', '2', '3') else '-'} | "
-                f"{_m(b['l_l_m']) if b['l_l_m'] is not None else '∞' if b['mode'] in ('1', '2', '3') else '-'} | "
-                f"{_m(b['length_m'])} | {b['outcome']} |"
-            )
-        if len(byp) > MAX_BYPASS_ROWS:
-            lines.append(f"| ... | {len(byp) - MAX_BYPASS_ROWS} more in report.json | | | | | | |")
-        lines.append("")
-    warn = report["warnings"]
+    lines += _search(report) + _coverage(report) + _route(report) + _obstacles(report.bypasses)
     lines += ["## Warnings", ""]
-    lines += [f"- {w}" for w in warn] if warn else ["None."]
+    lines += [f"- {w}" for w in report.warnings] if report.warnings else ["None."]
     lines.append("")
     return "\n".join(lines)
 
 
-def write_report_md(path: str | os.PathLike[str], report: Mapping[str, Any]) -> None:
+def _search(r: Report) -> list[str]:
+    p, g, lanes = r.parameters, r.grid, r.lanes
+    lines = [
+        "## Search",
+        "",
+        "| | |",
+        "|---|---|",
+        f"| Search area | {_km2(g.area_m2)} ({p.crs}, {p.resolution_m:g} m cells) |",
+        f"| Charts | {', '.join(os.path.basename(c) for c in r.inputs.charts)} |",
+    ]
+    if r.inputs.unknown:
+        lines.append(f"| Unknown obstacles (sensor only) | {os.path.basename(r.inputs.unknown)} |")
+    return lines + [
+        f"| Pattern | parallel track, {lanes.sailed} of {lanes.count} lanes sailed, spacing {p.spacing_m:g} m, "
+        f"first course {p.angle_deg:.1f}° true |",
+        f"| Commence search point | {_lonlat(r.csp)} |",
+        f"| Vehicle | {p.speed_kn:g} kn, turn rate {p.turn_rate_deg_s:g}°/s (radius {p.turn_radius_m:.1f} m), "
+        f"safety distance {p.safety_m:g} m |",
+        f"| Sensor | range {p.sensor_range_m:g} m |",
+        "",
+    ]
+
+
+def _coverage(r: Report) -> list[str]:
+    cov = r.coverage
+    iam = cov.iamsar
+    lines = [
+        "## Coverage",
+        "",
+        "| | |",
+        "|---|---|",
+        f"| Reachable water in the area | {_km2(cov.reachable_water_m2)} |",
+        f"| Searched (within {cov.footprint_radius_m:g} m of the route, {cov.footprint}) | "
+        f"{_km2(cov.covered_m2)}, **{_pct(cov.percent)}** |",
+        f"| Missed | {_km2(cov.missed_m2)}: {cov.missed_areas.count} patches drawn on the map, "
+        f"largest {_km2(cov.missed_areas.largest_m2)} |",
+        f"| Water cut off from the area's sea (not searched) | {_km2(cov.unreachable_water_m2)} |",
+    ]
+    fill = cov.gap_filling
+    if fill.before is not None:
+        lines.append(f"| Before gap-filling | {_pct(fill.before.percent)} ({fill.points} gap-filling points sailed) |")
+    return lines + [
+        f"| Sweep width W, track spacing S, coverage factor C = W/S | {iam.sweep_width_m:.1f} m, "
+        f"{iam.track_spacing_m:.1f} m, {iam.coverage_factor:.2f} |",
+        f"| Probability of detection, inverse cube (ideal) | {100 * (iam.pod_inverse_cube or 0.0):.0f} % |",
+        f"| Probability of detection, random search | {100 * (iam.pod_random_search or 0.0):.0f} % |",
+        "",
+    ]
+
+
+def _route(r: Report) -> list[str]:
+    p, path, safety, turning = r.parameters, r.path, r.safety, r.turning
+    return [
+        "## Route",
+        "",
+        "| | |",
+        "|---|---|",
+        f"| Length | {(path.length_m or 0.0) / 1000:.2f} km |",
+        f"| Time at {p.speed_kn:g} kn | {_duration(path.duration_s)} |",
+        f"| Obstacles met | {path.hit_points} (bypasses {(path.bypass_length_m or 0.0) / 1000:.2f} km) |",
+        f"| Turns over 30° | {path.turns} |",
+        f"| Closest approach to an obstacle | {_m(safety.min_clearance_m, 1)} (safety distance {safety.safety_m:g} m) |",
+        f"| Sharpest turn | {turning.max_turn_deg if turning.max_turn_deg is not None else '-'}° |",
+        f"| Turning radius {turning.turn_radius_m:g} m held | {'yes' if turning.satisfied else 'no'} |",
+        f"| Outside the search area | {(path.outside_area_length_m or 0.0) / 1000:.2f} km, at most {_m(path.outside_area_max_m)} |",
+        f"| GPX | {path.gpx_routes} chained routes, {path.gpx_route_points} points |",
+        "",
+    ]
+
+
+def _border(b: BypassNote, value: float | None) -> str:
+    if value is not None:
+        return _m(value)
+    return "∞" if b.mode in ("1", "2", "3") else "-"
+
+
+def _obstacles(byp: list[BypassNote]) -> list[str]:
+    if not byp:
+        return []
+    lines = [
+        "## Obstacles met",
+        "",
+        "| # | lane | mode | side | L_r | L_l | bypass | outcome |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for b in byp[:MAX_BYPASS_ROWS]:
+        lines.append(
+            f"| {b.bypass} | {b.lane if b.lane is not None else 'transit'} | {b.mode} | {b.side} | "
+            f"{_border(b, b.l_r_m)} | {_border(b, b.l_l_m)} | {_m(b.length_m)} | {b.outcome} |"
+        )
+    if len(byp) > MAX_BYPASS_ROWS:
+        lines.append(f"| ... | {len(byp) - MAX_BYPASS_ROWS} more in report.json | | | | | | |")
+    return lines + [""]
+
+
+def write_report_md(path: str | os.PathLike[str], report: Report) -> None:
     """Write ``report.md``."""
     with open(path, "w", encoding="utf-8", newline="\n") as fh:
         fh.write(render(report))

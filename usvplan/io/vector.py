@@ -25,7 +25,7 @@ from shapely.geometry.base import BaseGeometry
 
 from usvplan.chart import VectorChart
 from usvplan.errors import FileInputError, UsvplanWarning
-from usvplan.io.crs import parse_crs, to_crs, to_crs_many
+from usvplan.crs import parse_crs, to_crs, to_crs_many
 
 Source = str | os.PathLike[str]
 BBox = tuple[float, float, float, float]
@@ -204,7 +204,7 @@ def read_area(path: Source, area_crs: str | None = None, layer: str | None = Non
     lay = read_layer(_gdal_source(p), label, layer=layer)
     crs = lay.crs
     if area_crs is not None:
-        given = parse_crs(area_crs, what="--area-crs", metric=False)
+        given = parse_crs(area_crs, what="area_crs", metric=False)
         if crs is not None and crs != given:
             warnings.warn(f"{label}: --area-crs {area_crs} overrides the file's CRS", UsvplanWarning, stacklevel=2)
         crs = given

@@ -6,7 +6,7 @@ simulation sails as M-lines. Only the parallel track search (IAMSAR, the
 paper's section 3.1) exists so far: :func:`usvplan.sweep.parallel.parallel_track`.
 """
 
-from usvplan.sweep.base import Lane, Leg, SweepParams, SweepPlan
+from usvplan.sweep.base import Lane, Leg, SweepParams, SweepPlan, default_spacing
 from usvplan.sweep.parallel import parallel_track
 
-__all__ = ["Lane", "Leg", "SweepParams", "SweepPlan", "parallel_track"]
+__all__ = ["Lane", "Leg", "SweepParams", "SweepPlan", "default_spacing", "parallel_track"]

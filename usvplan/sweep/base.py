@@ -6,10 +6,13 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-from usvplan.errors import ParameterError
-from usvplan.params import require_positive
+from usvplan.geometry import XY
+from usvplan.params import require_finite, require_positive
 
-XY = tuple[float, float]
+
+def default_spacing(sensor_range_m: float) -> float:
+    """Track spacing for a sensor of range R, metres: R sqrt(2), the side of its inner square (the paper's figure 6)."""
+    return sensor_range_m * math.sqrt(2.0)
 
 
 @dataclass(frozen=True)
@@ -44,10 +47,14 @@ class SweepParams:
     bridge_factor: float = 3.0
 
     def __post_init__(self) -> None:
-        require_positive(self.spacing_m, "--spacing")
-        require_positive(self.bridge_factor, "bridge factor")
-        if self.angle_deg is not None and not math.isfinite(self.angle_deg):
-            raise ParameterError(f"--angle must be a finite number of degrees, not {self.angle_deg}")
+        require_positive(self.spacing_m, "spacing_m")
+        require_positive(self.bridge_factor, "bridge_factor")
+        if self.angle_deg is not None:
+            require_finite(self.angle_deg, "angle_deg")
+        require_finite(self.grid_north_deg, "grid_north_deg")
+        if self.start is not None:
+            require_finite(self.start[0], "start")
+            require_finite(self.start[1], "start")
 
 
 @dataclass(frozen=True)

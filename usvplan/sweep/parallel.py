@@ -23,16 +23,12 @@ import shapely
 from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
-from usvplan.avoid.base import FollowGrid, MLine, first_block, follow
 from usvplan.errors import PlanningError
-from usvplan.sweep.base import XY, Lane, Leg, SweepParams, SweepPlan
-from usvplan.world import GridSpec, GridWorld
-
-
-def unit(bearing_deg: float) -> tuple[float, float]:
-    """Unit vector of a grid bearing (clockwise from grid north)."""
-    b = math.radians(bearing_deg)
-    return (math.sin(b), math.cos(b))
+from usvplan.geometry import XY, unit
+from usvplan.grid.follow import FollowGrid, MLine, first_block, follow
+from usvplan.grid.spec import GridSpec
+from usvplan.sweep.base import Lane, Leg, SweepParams, SweepPlan
+from usvplan.world import GridWorld
 
 
 def min_width_bearing(area: BaseGeometry, spacing_m: float) -> float:
@@ -274,11 +270,9 @@ def _worth_going_round(grid: FollowGrid, p: XY, q: XY, params: SweepParams) -> b
     """
     gap = math.dist(p, q)
     limit = params.bridge_factor * gap + 2.0 * params.spacing_m
-    mline = MLine(p, q)
-    try:
-        hit = first_block(grid, mline, p, -1)
-    except ValueError:
+    if not grid.free_at(*p):
         return False
+    hit = first_block(grid, MLine(p, q), p, -1)
     if hit is None:
         return True
     res = grid.spec.resolution

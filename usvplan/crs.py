@@ -43,7 +43,7 @@ def utm_crs_for(lon: float, lat: float) -> CRS:
     zone matches what charts of those waters use.
     """
     if not (math.isfinite(lon) and math.isfinite(lat)) or abs(lat) > 90:
-        raise ParameterError(f"cannot choose a UTM zone for lon {lon}, lat {lat}")
+        raise ParameterError("crs", f"cannot be chosen as a UTM zone for lon {lon}, lat {lat}")
     lon = ((lon + 180.0) % 360.0) - 180.0
     zone = int((lon + 180.0) // 6.0) + 1
     if 56.0 <= lat < 64.0 and 3.0 <= lon < 12.0:
@@ -61,7 +61,7 @@ def utm_crs_for(lon: float, lat: float) -> CRS:
     return CRS.from_epsg((32600 if lat >= 0 else 32700) + zone)
 
 
-def parse_crs(text: str, *, what: str = "--crs", metric: bool = True) -> CRS:
+def parse_crs(text: str, *, what: str = "crs", metric: bool = True) -> CRS:
     """Parse a user-given CRS ("EPSG:32651", a PROJ string, WKT).
 
     Parameters
@@ -69,20 +69,20 @@ def parse_crs(text: str, *, what: str = "--crs", metric: bool = True) -> CRS:
     text
         The CRS as the user wrote it.
     what
-        The option name, for the error message.
+        The parameter's name, for the error message (``crs``, ``area_crs``).
     metric
         Require a projected CRS with metre axes (the planning frame).
     """
     try:
         crs = CRS.from_user_input(text)
     except CRSError as exc:
-        raise ParameterError(f"{what} {text!r}: not a CRS pyproj understands ({exc})") from None
+        raise ParameterError(what, f"{text!r}: not a CRS pyproj understands ({exc})") from None
     if metric:
         if not crs.is_projected:
-            raise ParameterError(f"{what} {text!r}: not a projected CRS; planning needs metres")
+            raise ParameterError(what, f"{text!r}: not a projected CRS; planning needs metres")
         unit = crs.axis_info[0].unit_name if crs.axis_info else ""
         if unit not in ("metre", "meter"):
-            raise ParameterError(f"{what} {text!r}: axis unit is {unit!r}, planning needs metres")
+            raise ParameterError(what, f"{text!r}: axis unit is {unit!r}, planning needs metres")
     return crs
 
 

@@ -1,0 +1,44 @@
+"""Dilations on the grid: exact disks round cells, and the band along the grid's edge."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import ndimage
+
+from usvplan.geometry import Mask
+from usvplan.grid.spec import GridSpec
+
+
+def dilate_mask(mask: Mask, distance_m: float, resolution_m: float) -> Mask:
+    """Cells whose centre is within ``distance_m`` of the centre of a ``mask`` cell.
+
+    The Euclidean distance transform runs only over the bounding box of
+    ``mask`` grown by the distance, so a few obstacle cells cost little.
+    """
+    if distance_m <= 0 or not mask.any():
+        return mask.copy()
+    pad = int(math.ceil(distance_m / resolution_m)) + 1
+    rows = np.flatnonzero(mask.any(axis=1))
+    cols = np.flatnonzero(mask.any(axis=0))
+    r0, r1 = max(int(rows[0]) - pad, 0), min(int(rows[-1]) + pad + 1, mask.shape[0])
+    c0, c1 = max(int(cols[0]) - pad, 0), min(int(cols[-1]) + pad + 1, mask.shape[1])
+    crop = mask[r0:r1, c0:c1]
+    dist = ndimage.distance_transform_edt(~crop, sampling=resolution_m)
+    out = np.zeros_like(mask)
+    out[r0:r1, c0:c1] = dist <= distance_m
+    return out
+
+
+def edge_band(spec: GridSpec, distance_m: float) -> Mask:
+    """Cells whose centre is within ``distance_m`` of the grid's outer edge."""
+    out = np.zeros(spec.shape, dtype=bool)
+    k = int(math.floor(distance_m / spec.resolution + 0.5))
+    k = max(k, 1) if distance_m > 0 else 0
+    if k:
+        out[:k, :] = True
+        out[-k:, :] = True
+        out[:, :k] = True
+        out[:, -k:] = True
+    return out

@@ -1,0 +1,251 @@
+"""The mission's typed values: its parameters, the route with its bypasses, and the result.
+
+These are what :mod:`usvplan.pipeline` produces and what the writers of
+:mod:`usvplan.io` and the report (:mod:`usvplan.report`) read; nothing here
+computes a plan.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from shapely.geometry.base import BaseGeometry
+
+from usvplan.avoid import PLANNERS
+from usvplan.coverage import FOOTPRINTS, Coverage, Footprint
+from usvplan.geometry import XY, Points, length
+from usvplan.metrics import Clearance, Excursion, Smoothness
+from usvplan.params import Vehicle, require_choice, require_non_negative, require_positive
+from usvplan.sensor import SensorParams
+from usvplan.sim import SimResult
+from usvplan.smooth import SmoothStats
+from usvplan.sweep import SweepParams, SweepPlan
+from usvplan.world import GridWorld
+
+
+@dataclass(frozen=True)
+class MissionParams:
+    """Everything a mission needs besides the world, validated on construction.
+
+    Attributes
+    ----------
+    sweep
+        Spacing, direction, launch position.
+    sensor
+        The range sensor.
+    vehicle
+        Speed and turn rate.
+    planner
+        Avoider name (``--planner``), one of :data:`usvplan.avoid.PLANNERS`.
+    smooth
+        Smooth the improved planner's bypasses with Bezier curves.
+    fill
+        Sail gap-filling legs to missed patches of reachable water.
+    footprint
+        Coverage footprint: ``swath`` (D/2 either side of the route) or
+        ``disk`` (the sensor's range).
+    min_missed_m2
+        Missed patches smaller than this, square metres, are neither filled
+        nor drawn; ``None`` for a quarter of a footprint-wide square.
+    turn_radius_m
+        Turning radius the smoothing aims for and the report checks,
+        metres; ``None`` for the vehicle's (speed over turn rate).
+    seed
+        Seed for planners that draw random numbers (recorded in the report
+        even when unused, so a run can be repeated exactly).
+    """
+
+    sweep: SweepParams
+    sensor: SensorParams = field(default_factory=SensorParams)
+    vehicle: Vehicle = field(default_factory=Vehicle)
+    planner: str = "improved"
+    smooth: bool = True
+    fill: bool = True
+    footprint: Footprint = "swath"
+    min_missed_m2: float | None = None
+    turn_radius_m: float | None = None
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        require_choice(self.planner, frozenset(PLANNERS), "planner")
+        require_choice(self.footprint, FOOTPRINTS, "footprint")
+        if self.min_missed_m2 is not None:
+            require_non_negative(self.min_missed_m2, "min_missed_m2")
+        if self.turn_radius_m is not None:
+            require_positive(self.turn_radius_m, "turn_radius_m")
+
+    @property
+    def aimed_turn_radius_m(self) -> float:
+        """The turning radius in effect, metres: the one asked for, else the vehicle's."""
+        return self.turn_radius_m if self.turn_radius_m is not None else self.vehicle.turn_radius_m
+
+
+@dataclass(frozen=True, eq=False)
+class Route:
+    """A route to sail and where its bypasses are in it.
+
+    Attributes
+    ----------
+    points
+        ``(n, 2)`` metres, local CRS.
+    spans
+        ``(first, last)`` indices in ``points`` of each bypass.
+    """
+
+    points: Points
+    spans: tuple[tuple[int, int], ...] = ()
+
+    def extend(self, more: Route) -> Route:
+        """This route followed by ``more``, which starts where this one ends."""
+        if not len(self.points):
+            return more
+        offset = len(self.points) - 1
+        return Route(
+            points=np.vstack([self.points, more.points[1:]]),
+            spans=self.spans + tuple((a + offset, b + offset) for a, b in more.spans),
+        )
+
+    @property
+    def length_m(self) -> float:
+        """Length, metres."""
+        return length(self.points)
+
+    @property
+    def bypass_length_m(self) -> float:
+        """Length sailed going round obstacles, metres."""
+        return float(sum(length(self.points[a : b + 1]) for a, b in self.spans))
+
+    def span_polylines(self) -> list[Points]:
+        """The bypasses with one route point either side (their joins with the track)."""
+        p = self.points
+        return [p[max(a - 1, 0) : min(b + 2, len(p))] for a, b in self.spans]
+
+
+@dataclass(frozen=True)
+class PathMetrics:
+    """Figures of a route.
+
+    Attributes
+    ----------
+    length_m
+        Route length, metres.
+    bypass_length_m
+        Length sailed going round obstacles, metres.
+    hit_points
+        Obstacles met (bypasses).
+    turns
+        Route points with a course change over 30 degrees.
+    duration_s
+        Time to sail the route at the vehicle's speed, seconds.
+    clearance
+        Closest approach to a true obstacle.
+    outside
+        Excursions outside the search area.
+    smoothness
+        The paper's smoothness figures over the bypasses.
+    """
+
+    length_m: float
+    bypass_length_m: float
+    hit_points: int
+    turns: int
+    duration_s: float
+    clearance: Clearance
+    outside: Excursion
+    smoothness: Smoothness
+
+
+@dataclass(frozen=True, eq=False)
+class Measured:
+    """A route and its figures."""
+
+    route: Route
+    metrics: PathMetrics
+
+
+@dataclass(frozen=True, eq=False)
+class GapFill:
+    """What gap-filling did.
+
+    Attributes
+    ----------
+    before
+        Coverage before the gap-filling legs, or ``None`` when none were sailed.
+    points
+        The points sailed to, metres.
+    """
+
+    before: Coverage | None = None
+    points: Sequence[XY] = ()
+
+
+@dataclass(frozen=True, eq=False)
+class Mission:
+    """A planned and simulated search.
+
+    Attributes
+    ----------
+    world
+        The chart's grid world.
+    params
+        The mission parameters.
+    plan
+        The lanes and legs.
+    sim
+        The simulated sailing.
+    raw, final
+        The route before and after smoothing, with their figures (the same
+        value when there was no smoothing).
+    smoothing
+        What smoothing did, or ``None``.
+    gpx_route
+        The route reduced to turn points for a chartplotter: within a
+        quarter cell of the route, never over a cell the vehicle may not
+        enter.
+    track
+        The simulated positions, thinned to a quarter cell, ``(m, 2)`` metres.
+    coverage
+        Coverage of the final route.
+    fill
+        What gap-filling did.
+    unknown
+        Unknown obstacles, metres (empty when none).
+    timings_s
+        Seconds spent in each stage.
+    """
+
+    world: GridWorld
+    params: MissionParams
+    plan: SweepPlan
+    sim: SimResult
+    raw: Measured
+    final: Measured
+    smoothing: SmoothStats | None
+    gpx_route: Points
+    track: Points
+    coverage: Coverage
+    fill: GapFill
+    unknown: BaseGeometry
+    timings_s: dict[str, float]
+
+    @property
+    def route(self) -> Points:
+        """The route to sail, ``(n, 2)`` metres: smoothed when smoothing applies."""
+        return self.final.route.points
+
+    @property
+    def spans(self) -> tuple[tuple[int, int], ...]:
+        """``(first, last)`` indices of each bypass in :attr:`route`."""
+        return self.final.route.spans
+
+    @property
+    def metrics(self) -> PathMetrics:
+        """Figures of the route to sail."""
+        return self.final.metrics
+
+    @property
+    def turn_radius_m(self) -> float:
+        """The turning radius aimed for and checked, metres."""
+        return self.params.aimed_turn_radius_m

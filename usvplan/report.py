@@ -1,0 +1,486 @@
+"""The mission report as typed values: what ``report.json`` holds and ``report.md`` shows.
+
+:func:`build_report` reads a :class:`~usvplan.mission.Mission` and the
+:class:`RunInfo` of how it was asked for, and returns a :class:`Report`;
+both report writers (:mod:`usvplan.io.plan_files`, :mod:`usvplan.io.report_md`)
+read that value, never the mission. Units are in the names: lengths in
+metres, times in seconds, areas in square metres, angles in degrees;
+positions are ``[lon, lat]`` in WGS 84. Figures are rounded here, once, so
+that the same plan gives the same text.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from pyproj import CRS
+
+from usvplan import __version__
+from usvplan.coverage import Coverage
+from usvplan.crs import WGS84, crs_label, transformer
+from usvplan.geometry import XY
+from usvplan.mission import Mission, PathMetrics
+
+LonLat = list[float]
+
+
+@dataclass(frozen=True)
+class RunInfo:
+    """What the report says about how the mission was asked for.
+
+    Attributes
+    ----------
+    area
+        The area file as given.
+    charts
+        The chart files as given.
+    unknown
+        The unknown-obstacle file, if any.
+    crs
+        The planning CRS.
+    chart_descriptions
+        One line per chart on what was read.
+    warnings
+        Warnings raised while planning.
+    """
+
+    area: str
+    charts: tuple[str, ...]
+    unknown: str | None
+    crs: CRS
+    chart_descriptions: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Inputs:
+    area: str
+    charts: list[str]
+    unknown: str | None
+    chart_notes: list[str]
+
+
+@dataclass(frozen=True)
+class Parameters:
+    spacing_m: float | None
+    sensor_range_m: float | None
+    safety_m: float | None
+    resolution_m: float | None
+    crs: str
+    planner: str
+    smoothing: bool
+    angle_deg: float | None
+    angle_given: bool
+    speed_kn: float | None
+    turn_rate_deg_s: float | None
+    turn_radius_m: float | None
+    start: LonLat | None
+    seed: int
+
+
+@dataclass(frozen=True)
+class GridFigures:
+    rows: int
+    cols: int
+    cells: int
+    area_m2: float
+    water_m2: float
+    land_m2: float
+    nodata_m2: float
+    reachable_water_m2: float
+    unreachable_water_m2: float
+    navigable_water_m2: float
+
+
+@dataclass(frozen=True)
+class PathFigures:
+    length_m: float | None
+    bypass_length_m: float | None
+    hit_points: int
+    turns: int
+    duration_s: float | None
+    outside_area_length_m: float | None
+    outside_area_max_m: float | None
+
+
+@dataclass(frozen=True)
+class PathSection(PathFigures):
+    speed_m_s: float | None
+    route_points: int
+    gpx_route_points: int
+    gpx_routes: int
+    gpx_route_names: list[str]
+
+
+@dataclass(frozen=True)
+class SmoothnessFigures:
+    point_angle_std_deg: float | None
+    point_angle_var_deg2: float | None
+    course_angle_std_deg: float | None
+    course_angle_var_deg2: float | None
+    corner_angle_mean_deg: float | None
+    corner_angle_min_deg: float | None
+    points: int
+
+
+@dataclass(frozen=True)
+class Clearance:
+    min_clearance_m: float | None
+    min_clearance_at: LonLat | None
+
+
+@dataclass(frozen=True)
+class Safety(Clearance):
+    safety_m: float | None
+
+
+@dataclass(frozen=True)
+class Turning:
+    turn_radius_m: float | None
+    min_radius_m: float | None
+    satisfied: bool
+    corners_smoothed: int
+    corners_relaxed: int
+    corners_sharp: int
+    max_turn_deg: float | None
+
+
+@dataclass(frozen=True)
+class RouteFigures:
+    path: PathFigures
+    smoothness: SmoothnessFigures
+    safety: Clearance
+
+
+@dataclass(frozen=True)
+class SkippedLane:
+    lane: int
+    reason: str | None
+
+
+@dataclass(frozen=True)
+class LegNote:
+    leg: int
+    kind: str
+    lane: int | None
+    status: str
+    reason: str | None
+
+
+@dataclass(frozen=True)
+class Lanes:
+    count: int
+    sailed: int
+    split_at_land: int
+    obstacles_kept_in_lanes: int
+    skipped: list[SkippedLane]
+    legs_not_fully_sailed: list[LegNote]
+    planned_length_m: float | None
+
+
+@dataclass(frozen=True)
+class MissedAreas:
+    count: int
+    largest_m2: float | None
+    patches_any_size: int
+
+
+@dataclass(frozen=True)
+class CoverageFigures:
+    percent: float | None
+    reachable_water_m2: float | None
+    covered_m2: float | None
+    missed_m2: float | None
+    unreachable_water_m2: float | None
+    missed_areas: MissedAreas
+
+
+@dataclass(frozen=True)
+class Iamsar:
+    sweep_width_m: float | None
+    track_spacing_m: float | None
+    coverage_factor: float | None
+    pod_inverse_cube: float | None
+    pod_random_search: float | None
+    pod_curves: dict[str, str]
+
+
+@dataclass(frozen=True)
+class GapFilling:
+    points: int
+    before: CoverageFigures | None
+
+
+@dataclass(frozen=True)
+class CoverageSection(CoverageFigures):
+    footprint: str
+    footprint_radius_m: float | None
+    iamsar: Iamsar
+    gap_filling: GapFilling
+
+
+@dataclass(frozen=True)
+class BypassNote:
+    bypass: int
+    leg: int
+    lane: int | None
+    hit_point: LonLat | None
+    leave_point: LonLat | None
+    mode: str
+    side: str
+    l_r_m: float | None
+    l_l_m: float | None
+    length_m: float | None
+    outcome: str
+    steps: int
+
+
+@dataclass(frozen=True)
+class Report:
+    """The whole report; :meth:`as_dict` is ``report.json``."""
+
+    usvplan: str
+    inputs: Inputs
+    parameters: Parameters
+    grid: GridFigures
+    csp: LonLat | None
+    path: PathSection
+    smoothness: SmoothnessFigures
+    safety: Safety
+    turning: Turning
+    before_smoothing: RouteFigures | None
+    lanes: Lanes
+    coverage: CoverageSection
+    bypasses: list[BypassNote]
+    warnings: list[str]
+    runtime_s: dict[str, float]
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain data in the order of the fields (``report.json``)."""
+        return dataclasses.asdict(self)
+
+
+POD_CURVES = {
+    "pod_inverse_cube": "ideal, erf(sqrt(pi)/2 C)",
+    "pod_random_search": "random search, 1 - exp(-C)",
+}
+
+
+def _fields(value: Any) -> dict[str, Any]:
+    """A dataclass's fields by name, values as they are (a base section widened by a subclass)."""
+    return {f.name: getattr(value, f.name) for f in dataclasses.fields(value)}
+
+
+def rounded(v: float | None, nd: int = 1) -> float | None:
+    """``v`` rounded to ``nd`` decimals, or ``None`` when it is not a finite number (JSON has no inf)."""
+    return None if v is None or not math.isfinite(v) else round(float(v), nd)
+
+
+class _Positions:
+    """Local metres to rounded ``[lon, lat]``."""
+
+    def __init__(self, crs: CRS) -> None:
+        self._t = transformer(crs, WGS84)
+
+    def __call__(self, p: XY | npt.NDArray[np.float64] | None) -> LonLat | None:
+        if p is None:
+            return None
+        lon, lat = self._t.transform(float(p[0]), float(p[1]))
+        return [round(float(lon), 7), round(float(lat), 7)]
+
+
+def mission_warnings(m: Mission) -> tuple[str, ...]:
+    """What the coordinator must know of the plan itself: lanes and legs not sailed, bypasses that failed."""
+    out = []
+    for lane in m.plan.lanes:
+        if lane.skipped is not None:
+            out.append(f"lane {lane.number} skipped: {lane.skipped}")
+    for r in m.sim.legs:
+        if r.status in ("skipped", "stopped", "partial"):
+            what = f"lane {r.lane}" if r.lane is not None else f"transit leg {r.index}"
+            out.append(f"{what} {r.status}: {r.reason}")
+    return tuple(out)
+
+
+def build_report(mission: Mission, info: RunInfo, runtime_s: float, route_names: Sequence[str] = ()) -> Report:
+    """The report of a mission."""
+    m = mission
+    pos = _Positions(info.crs)
+    final = _route_figures(m.metrics, pos)
+    path = PathSection(
+        **_fields(final.path),
+        speed_m_s=rounded(m.params.vehicle.speed_m_s, 4),
+        route_points=int(len(m.route)),
+        gpx_route_points=int(len(m.gpx_route)),
+        gpx_routes=len(route_names),
+        gpx_route_names=_abridged(list(route_names)),
+    )
+    return Report(
+        usvplan=__version__,
+        inputs=Inputs(info.area, list(info.charts), info.unknown, list(info.chart_descriptions)),
+        parameters=_parameters(m, info, pos),
+        grid=_grid(m),
+        csp=pos(m.plan.csp),
+        path=path,
+        smoothness=final.smoothness,
+        safety=Safety(**_fields(final.safety), safety_m=rounded(m.world.safety_m, 3)),
+        turning=_turning(m, final.smoothness),
+        before_smoothing=_route_figures(m.raw.metrics, pos) if m.smoothing is not None else None,
+        lanes=_lanes(m),
+        coverage=coverage_section(m.coverage, m.fill.before, len(m.fill.points)),
+        bypasses=_bypasses(m, pos),
+        warnings=list(info.warnings),
+        runtime_s={k: round(v, 3) for k, v in {"total": runtime_s, **m.timings_s}.items()},
+    )
+
+
+def _parameters(m: Mission, info: RunInfo, pos: _Positions) -> Parameters:
+    sweep = m.params.sweep
+    return Parameters(
+        spacing_m=rounded(sweep.spacing_m, 3),
+        sensor_range_m=rounded(m.params.sensor.range_m, 3),
+        safety_m=rounded(m.world.safety_m, 3),
+        resolution_m=rounded(m.world.spec.resolution, 3),
+        crs=crs_label(info.crs),
+        planner=m.params.planner,
+        smoothing=m.smoothing is not None,
+        angle_deg=rounded(m.plan.bearing_deg, 3),
+        angle_given=sweep.angle_deg is not None,
+        speed_kn=rounded(m.params.vehicle.speed_kn, 3),
+        turn_rate_deg_s=rounded(m.params.vehicle.turn_rate_deg_s, 3),
+        turn_radius_m=rounded(m.turn_radius_m, 3),
+        start=pos(sweep.start),
+        seed=m.params.seed,
+    )
+
+
+def _grid(m: Mission) -> GridFigures:
+    s = m.world.stats()
+    return GridFigures(
+        rows=s.rows,
+        cols=s.cols,
+        cells=s.cells,
+        area_m2=round(s.area_m2, 1),
+        water_m2=round(s.water_m2, 1),
+        land_m2=round(s.land_m2, 1),
+        nodata_m2=round(s.nodata_m2, 1),
+        reachable_water_m2=round(s.reachable_water_m2, 1),
+        unreachable_water_m2=round(s.unreachable_water_m2, 1),
+        navigable_water_m2=round(s.navigable_water_m2, 1),
+    )
+
+
+def _turning(m: Mission, sm: SmoothnessFigures) -> Turning:
+    st = m.smoothing
+    return Turning(
+        turn_radius_m=rounded(m.turn_radius_m, 3),
+        min_radius_m=rounded(st.min_radius_m, 3) if st is not None else None,
+        satisfied=bool(st is not None and st.min_radius_m >= m.turn_radius_m - 1e-9),
+        corners_smoothed=st.corners if st is not None else 0,
+        corners_relaxed=st.relaxed if st is not None else 0,
+        corners_sharp=st.sharp if st is not None else 0,
+        max_turn_deg=rounded(180.0 - sm.corner_angle_min_deg, 3) if sm.corner_angle_min_deg is not None else None,
+    )
+
+
+def _lanes(m: Mission) -> Lanes:
+    plan = m.plan
+    return Lanes(
+        count=len(plan.lanes),
+        sailed=len(plan.sailed_lanes),
+        split_at_land=plan.split,
+        obstacles_kept_in_lanes=plan.bridged,
+        skipped=[SkippedLane(lane.number, lane.skipped) for lane in plan.lanes if lane.skipped is not None],
+        legs_not_fully_sailed=[
+            LegNote(r.index, r.kind, r.lane, r.status, r.reason) for r in m.sim.legs if r.status != "sailed"
+        ],
+        planned_length_m=rounded(sum(lane.length_m for lane in plan.lanes)),
+    )
+
+
+def _bypasses(m: Mission, pos: _Positions) -> list[BypassNote]:
+    out = []
+    for k, ev in enumerate(m.sim.bypasses, start=1):
+        bp = ev.bypass
+        out.append(
+            BypassNote(
+                bypass=k,
+                leg=ev.leg,
+                lane=ev.lane,
+                hit_point=pos(ev.hit),
+                leave_point=pos(bp.leave),
+                mode=bp.mode,
+                side=bp.side,
+                l_r_m=rounded(bp.l_r_m) if bp.l_r_m is not None else None,
+                l_l_m=rounded(bp.l_l_m) if bp.l_l_m is not None else None,
+                length_m=rounded(bp.length_m),
+                outcome=bp.outcome,
+                steps=bp.steps,
+            )
+        )
+    return out
+
+
+def _coverage_figures(c: Coverage) -> CoverageFigures:
+    return CoverageFigures(
+        percent=rounded(c.percent, 3),
+        reachable_water_m2=rounded(c.reachable_water_m2),
+        covered_m2=rounded(c.covered_m2),
+        missed_m2=rounded(c.missed_m2),
+        unreachable_water_m2=rounded(c.unreachable_water_m2),
+        missed_areas=MissedAreas(c.missed_count, rounded(c.missed_largest_m2), c.missed_count_all),
+    )
+
+
+def coverage_section(cov: Coverage, before: Coverage | None, fill_points: int) -> CoverageSection:
+    """The report's ``coverage`` section."""
+    return CoverageSection(
+        **_fields(_coverage_figures(cov)),
+        footprint=cov.footprint,
+        footprint_radius_m=rounded(cov.radius_m, 3),
+        iamsar=Iamsar(
+            sweep_width_m=rounded(cov.sweep_width_m, 3),
+            track_spacing_m=rounded(cov.spacing_m, 3),
+            coverage_factor=rounded(cov.coverage_factor, 4),
+            pod_inverse_cube=rounded(cov.pod_ideal, 4),
+            pod_random_search=rounded(cov.pod_random, 4),
+            pod_curves=dict(POD_CURVES),
+        ),
+        gap_filling=GapFilling(points=fill_points, before=_coverage_figures(before) if before is not None else None),
+    )
+
+
+def _abridged(names: list[str]) -> list[str]:
+    """The first three and the last of a long list."""
+    return names if len(names) <= 4 else names[:3] + ["..."] + names[-1:]
+
+
+def _route_figures(mt: PathMetrics, pos: _Positions) -> RouteFigures:
+    sm = mt.smoothness
+    return RouteFigures(
+        path=PathFigures(
+            length_m=rounded(mt.length_m),
+            bypass_length_m=rounded(mt.bypass_length_m),
+            hit_points=mt.hit_points,
+            turns=mt.turns,
+            duration_s=rounded(mt.duration_s),
+            outside_area_length_m=rounded(mt.outside.length_m),
+            outside_area_max_m=rounded(mt.outside.max_distance_m),
+        ),
+        smoothness=SmoothnessFigures(
+            point_angle_std_deg=rounded(sm.point_angle_std_deg, 4),
+            point_angle_var_deg2=rounded(sm.point_angle_var_deg2, 4),
+            course_angle_std_deg=rounded(sm.course_angle_std_deg, 4),
+            course_angle_var_deg2=rounded(sm.course_angle_var_deg2, 4),
+            corner_angle_mean_deg=rounded(sm.corner_angle_mean_deg, 3),
+            corner_angle_min_deg=rounded(sm.corner_angle_min_deg, 3),
+            points=sm.points,
+        ),
+        safety=Clearance(min_clearance_m=rounded(mt.clearance.min_m, 2), min_clearance_at=pos(mt.clearance.at)),
+    )
