@@ -15,7 +15,7 @@ import pytest
 import xmlschema
 from pyproj import Geod
 
-from usvplan.io.gpx import GpxWaypoint, gpx_text, route_parts, write_gpx
+from usvplan.io.gpx import GpxPlan, GpxWaypoint, gpx_text, route_parts, write_gpx
 
 DATA = Path(__file__).resolve().parent / "data"
 NS = {"gpx": "http://www.topografix.com/GPX/1/1", "opencpn": "http://www.opencpn.org"}
@@ -42,7 +42,7 @@ WAYPOINTS = [
 ]
 
 
-def plan(**overrides: Any) -> dict[str, Any]:
+def plan(**overrides: Any) -> GpxPlan:
     kwargs: dict[str, Any] = dict(
         waypoints=WAYPOINTS,
         route=ROUTE,
@@ -54,7 +54,7 @@ def plan(**overrides: Any) -> dict[str, Any]:
         max_route_points=250,
     )
     kwargs.update(overrides)
-    return kwargs
+    return GpxPlan(**kwargs)
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +65,7 @@ def schema() -> xmlschema.XMLSchema:
 @pytest.fixture(scope="module")
 def written(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[str]]:
     path = tmp_path_factory.mktemp("gpx") / "plan.gpx"
-    names = write_gpx(path, **plan(time=START))
+    names = write_gpx(path, plan(time=START))
     return path, names
 
 
@@ -82,7 +82,7 @@ def test_valid_against_the_gpx_11_schema(
     schema: xmlschema.XMLSchema, tmp_path: Path, with_time: bool
 ) -> None:
     path = tmp_path / "plan.gpx"
-    write_gpx(path, **plan(time=START if with_time else None))
+    write_gpx(path, plan(time=START if with_time else None))
     schema.validate(path)  # raises on any violation
     text = path.read_text(encoding="utf-8")
     assert text.startswith('<?xml version="1.0" encoding="UTF-8"?>\n<gpx ')
@@ -97,7 +97,7 @@ def test_valid_against_the_gpx_11_schema(
 
 
 def test_point_at_the_antimeridian_is_valid(schema: xmlschema.XMLSchema) -> None:
-    text = gpx_text(**plan(route=[(179.9, 0.0), (180.0, -1e-9)], track=[], waypoints=[]))
+    text = gpx_text(plan(route=[(179.9, 0.0), (180.0, -1e-9)], track=[], waypoints=[]))
     schema.validate(text)
     assert 'lat="0.0" lon="-180.0"' in text  # +180 is outside the XSD's range; -0 is 0
 
@@ -139,7 +139,7 @@ def test_gdal_reads_it_back(written: tuple[Path, list[str]]) -> None:
 
 
 def test_long_route_is_split_into_chained_parts() -> None:
-    gpx = gpxpy.parse(gpx_text(**plan()))
+    gpx = gpxpy.parse(gpx_text(plan()))
     parts = [[(p.longitude, p.latitude) for p in r.points] for r in gpx.routes]
     assert [len(p) for p in parts] == [250, 250, 102]
     assert sum(len(p) for p in parts) == 600 + 2
@@ -153,7 +153,7 @@ def test_long_route_is_split_into_chained_parts() -> None:
 
 
 def test_short_route_is_one_route() -> None:
-    text = gpx_text(**plan(route=ROUTE[:250], route_name="Grid 7"))
+    text = gpx_text(plan(route=ROUTE[:250], route_name="Grid 7"))
     gpx = gpxpy.parse(text)
     names = [r.name for r in gpx.routes]
     assert names == ["Grid 7"] and len(gpx.routes[0].points) == 250
@@ -161,7 +161,7 @@ def test_short_route_is_one_route() -> None:
 
 def test_route_names_are_short_ascii() -> None:
     stream = io.StringIO()
-    names = write_gpx(stream, **plan(route_name="Recherche côte Nord — baie de Dalian\t2024"))
+    names = write_gpx(stream, plan(route_name="Recherche côte Nord — baie de Dalian\t2024"))
     assert len(names) == 3
     for k, name in enumerate(names, start=1):
         assert len(name) <= 15 and name.isascii() and name.isprintable(), name
@@ -172,12 +172,12 @@ def test_route_names_are_short_ascii() -> None:
     for route in gpx.routes:
         for p in route.points:
             assert p.name is not None and p.name.isascii() and len(p.name) <= 6
-    long_single = write_gpx(io.StringIO(), **plan(route=ROUTE[:10], route_name="A very long route name"))
+    long_single = write_gpx(io.StringIO(), plan(route=ROUTE[:10], route_name="A very long route name"))
     assert long_single == ["A very long rou"]
 
 
 def test_coordinates_have_at_most_seven_decimals() -> None:
-    text = gpx_text(**plan(route=[(121.123456789, 38.98765432101), (121.2, 38.9)], track=[]))
+    text = gpx_text(plan(route=[(121.123456789, 38.98765432101), (121.2, 38.9)], track=[]))
     values = re.findall(r'(?:lat|lon)="([^"]*)"', text)
     assert values
     for v in values:
@@ -187,20 +187,20 @@ def test_coordinates_have_at_most_seven_decimals() -> None:
 
 def test_identical_input_gives_identical_bytes(tmp_path: Path) -> None:
     a, b = tmp_path / "a.gpx", tmp_path / "b.gpx"
-    write_gpx(a, **plan())
-    write_gpx(b, **plan())
+    write_gpx(a, plan())
+    write_gpx(b, plan())
     assert a.read_bytes() == b.read_bytes()
     # With a time too: the output depends on the inputs only, not on the clock.
-    assert gpx_text(**plan(time=START)) == gpx_text(**plan(time=START))
+    assert gpx_text(plan(time=START)) == gpx_text(plan(time=START))
     guids = re.findall(r"<opencpn:guid>([^<]+)</opencpn:guid>", a.read_text(encoding="utf-8"))
     assert len(guids) == 3 + 3 + 602 + 1  # waypoints, routes, route points, track
     assert len(set(guids)) == len(guids)
-    other = re.findall(r"<opencpn:guid>([^<]+)</opencpn:guid>", gpx_text(**plan(guid_seed="another plan")))
+    other = re.findall(r"<opencpn:guid>([^<]+)</opencpn:guid>", gpx_text(plan(guid_seed="another plan")))
     assert not set(other) & set(guids)
 
 
 def test_no_time_anywhere_without_a_start_time() -> None:
-    text = gpx_text(**plan())
+    text = gpx_text(plan())
     assert "<time" not in text
     gpx = gpxpy.parse(text)
     assert gpx.time is None
@@ -226,7 +226,7 @@ def test_track_times_follow_distance_at_planned_speed(written: tuple[Path, list[
 
 
 def test_planned_speed_extension() -> None:
-    root = ET.fromstring(gpx_text(**plan()))
+    root = ET.fromstring(gpx_text(plan()))
     speeds = [e.text for e in root.findall("gpx:rte/gpx:extensions/opencpn:planned_speed", NS)]
     assert speeds == ["6.50", "6.50", "6.50"]
     assert len(root.findall("gpx:rte/gpx:rtept/gpx:extensions/opencpn:guid", NS)) == 602
@@ -235,7 +235,7 @@ def test_planned_speed_extension() -> None:
 @pytest.mark.parametrize("max_points", [1, 0, -5])
 def test_max_route_points_under_two_is_rejected(max_points: int) -> None:
     with pytest.raises(ValueError, match="max_route_points"):
-        gpx_text(**plan(max_route_points=max_points))
+        gpx_text(plan(max_route_points=max_points))
 
 
 @pytest.mark.parametrize(
@@ -250,4 +250,4 @@ def test_max_route_points_under_two_is_rejected(max_points: int) -> None:
 )
 def test_bad_inputs_are_rejected(overrides: dict[str, Any]) -> None:
     with pytest.raises(ValueError):
-        gpx_text(**plan(**overrides))
+        gpx_text(plan(**overrides))

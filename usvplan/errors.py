@@ -52,8 +52,8 @@ class FileInputError(InputError):
         super().__init__(f"{self.path}: {problem}")
 
 
-class ParameterError(InputError):
-    """A parameter value that cannot be used (resolution <= 0, NaN...).
+class ParameterError(InputError, ValueError):
+    """A parameter value that cannot be used (resolution <= 0, NaN...); a :class:`ValueError` too.
 
     Parameters
     ----------

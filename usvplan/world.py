@@ -245,48 +245,27 @@ def build_world(area: BaseGeometry, charts: list[Chart], spec: GridSpec, safety_
         raise ParameterError("charts", "must hold at least one chart")
     for chart in charts:
         _check_overlap(chart, area, spec)
-
-    obstacle = np.zeros(spec.shape, dtype=bool)
-    covered = np.zeros(spec.shape, dtype=bool)
-    polygons: list[BaseGeometry] = []
-    walls: list[BaseGeometry] = []
-    mask_obstacles = np.zeros(spec.shape, dtype=bool)
-    encloses = False
-    for chart in charts:
-        if isinstance(chart, VectorChart):
-            polys = [g for g in shapely.get_parts(chart.obstacles) if not g.is_empty]
-            lines = [g for g in shapely.get_parts(chart.walls) if not g.is_empty]
-            polygons += polys
-            walls += lines
-            obstacle |= rasterize_parts(spec, np.asarray(polys, dtype=object), all_touched=False)
-            obstacle |= rasterize_parts(spec, np.asarray(lines, dtype=object), all_touched=True)
-            covered |= True if chart.coverage is None else spec.rasterize(chart.coverage)
-            encloses |= chart.lines_enclose_land
-        else:
-            obstacle |= chart.obstacle
-            covered |= chart.covered
-            mask_obstacles |= chart.obstacle
-    nodata = ~covered
-    free = covered & ~obstacle
+    burnt = _burn(charts, spec)
+    nodata = ~burnt.covered
+    free = burnt.covered & ~burnt.obstacle
     area_mask = spec.rasterize(area)
     if not area_mask.any():
         # An area thinner than a cell still has its centre cell.
         cx, cy = area.representative_point().coords[0]
         r, c = spec.rowcol(cx, cy)
         area_mask[int(r), int(c)] = True
-
     sea = component_in(free, area_mask)
     if not sea.any():
         raise AreaOnLandError("the search area has no free water: it lies entirely on land or obstacles in the chart(s)")
-    if encloses:
+    if burnt.encloses:
         # Coastline lines cut the plane; water they cut off from the sea is
         # land. It needs no dilation of its own: it is bounded by walls,
         # polygons and the grid edge, whose dilations cover its surroundings.
         free = sea.copy()
-    mask_obstacles |= nodata
+    mask_obstacles = burnt.cell_obstacles | nodata
     obstacles = ObstacleSet(
-        polygons=np.asarray(polygons, dtype=object),
-        walls=np.asarray(walls, dtype=object),
+        polygons=np.asarray(burnt.polygons, dtype=object),
+        walls=np.asarray(burnt.walls, dtype=object),
         mask=mask_obstacles if mask_obstacles.any() else None,
     )
     safe = free & ~obstacles.within(spec, safety) & ~edge_band(spec, safety)
@@ -301,3 +280,40 @@ def build_world(area: BaseGeometry, charts: list[Chart], spec: GridSpec, safety_
         safety_m=safety,
         obstacles=obstacles,
     )
+
+
+@dataclass(frozen=True, eq=False)
+class _Burnt:
+    """The charts on the grid: obstacle and covered cells, and the obstacles as they came."""
+
+    obstacle: Mask
+    covered: Mask
+    cell_obstacles: Mask
+    polygons: list[BaseGeometry]
+    walls: list[BaseGeometry]
+    encloses: bool
+
+
+def _burn(charts: list[Chart], spec: GridSpec) -> _Burnt:
+    """Every chart's obstacles and coverage on the grid (a union of obstacles)."""
+    obstacle = np.zeros(spec.shape, dtype=bool)
+    covered = np.zeros(spec.shape, dtype=bool)
+    cell_obstacles = np.zeros(spec.shape, dtype=bool)
+    polygons: list[BaseGeometry] = []
+    walls: list[BaseGeometry] = []
+    encloses = False
+    for chart in charts:
+        if isinstance(chart, VectorChart):
+            polys = [g for g in shapely.get_parts(chart.obstacles) if not g.is_empty]
+            lines = [g for g in shapely.get_parts(chart.walls) if not g.is_empty]
+            polygons += polys
+            walls += lines
+            obstacle |= rasterize_parts(spec, np.asarray(polys, dtype=object), all_touched=False)
+            obstacle |= rasterize_parts(spec, np.asarray(lines, dtype=object), all_touched=True)
+            covered |= True if chart.coverage is None else spec.rasterize(chart.coverage)
+            encloses |= chart.lines_enclose_land
+        else:
+            obstacle |= chart.obstacle
+            covered |= chart.covered
+            cell_obstacles |= chart.obstacle
+    return _Burnt(obstacle, covered, cell_obstacles, polygons, walls, encloses)

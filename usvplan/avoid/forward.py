@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 
 from usvplan.geometry import XY
 from usvplan.grid.follow import FollowGrid
@@ -38,63 +39,14 @@ def forward_only(
     """
     if len(path) < 3:
         return path, 0
-    res = grid.spec.resolution
-    clear = grid.clear
-    pts = path
-    n = len(pts) - 1
-    cum = [0.0]
-    for a, b in zip(pts[:-1], pts[1:]):
-        cum.append(cum[-1] + math.dist(a, b))
+    ahead = _Ahead.of(path, grid, window_m, turn_radius_m)
+    radius = max(turn_radius_m, grid.spec.resolution)
     heading = math.radians(bearing_deg)
-    out = [pts[0]]
-    pos = pts[0]
+    out = [path[0]]
+    pos = path[0]
     i = 0
-    along = 4.0 * window_m
-    radius = max(turn_radius_m, res)
-    # The path's last leg is the track the vehicle goes on with: arrive at
-    # its end on a course that can turn onto it.
-    fx, fy = pts[n][0] - pts[n - 1][0], pts[n][1] - pts[n - 1][1]
-    final_course = math.atan2(fx, fy) if math.hypot(fx, fy) > 1e-9 else None
-
-    def search(at: XY, head: float, i0: int) -> tuple[int, int]:
-        """Farthest path points ahead of ``i0`` reachable from ``at``: within the rate, and forward at all.
-
-        Scans from the far end of the look-ahead back towards ``i0`` and
-        stops at the first point within the rate: the farthest forward one
-        is met on the way.
-        """
-        px, py = at
-        j_max = i0 + 1
-        while j_max + 1 <= n and cum[j_max + 1] - cum[i0] <= along + res:
-            j_max += 1
-        best_rate = best_fwd = -1
-        for j in range(j_max, i0, -1):
-            qx, qy = pts[j]
-            d = math.hypot(qx - px, qy - py)
-            if d <= 1e-9:
-                return j, j
-            if d > window_m:
-                continue
-            course = math.atan2(qx - px, qy - py)
-            turn = abs((course - head + math.pi) % (2 * math.pi) - math.pi)
-            if j == n and final_course is not None:
-                onto = abs((final_course - course + math.pi) % (2 * math.pi) - math.pi)
-                turn = max(turn, onto)
-            if turn > math.pi / 2 + 1e-9:
-                continue
-            limit = d / turn_radius_m if turn_radius_m > 0 else math.pi
-            if best_fwd < 0 or turn <= limit + 1e-9:
-                if not clear((px, py), (qx, qy)):
-                    continue
-                if best_fwd < 0:
-                    best_fwd = j
-                if turn <= limit + 1e-9:
-                    best_rate = j
-                    break
-        return best_rate, best_fwd
-
-    while i < n:
-        best_rate, best_fwd = search(pos, heading, i)
+    while i < ahead.n:
+        best_rate, best_fwd = ahead.search(pos, heading, i)
         if best_rate > 0:
             nxt = best_rate
         elif best_fwd > 0:
@@ -102,24 +54,101 @@ def forward_only(
         else:
             # Turn round where the way goes back, if the water allows and the
             # way on is then open.
-            turn_pts = _u_turn(pos, heading, radius, clear)
+            turn_pts = _u_turn(pos, heading, radius, grid.clear)
             if turn_pts is not None:
                 back = (heading + math.pi) % (2 * math.pi)
-                r2, f2 = search(turn_pts[-1], back, i)
-                if f2 > 0:
+                if ahead.search(turn_pts[-1], back, i)[1] > 0:
                     out.extend(turn_pts)
                     pos = turn_pts[-1]
                     heading = back
                     continue
             nxt = i + 1
-        px, py = pos
-        qx, qy = pts[nxt]
-        if math.hypot(qx - px, qy - py) > 1e-9:
-            heading = math.atan2(qx - px, qy - py)
-            out.append(pts[nxt])
-        pos = pts[nxt]
+        q = path[nxt]
+        if math.hypot(q[0] - pos[0], q[1] - pos[1]) > 1e-9:
+            heading = math.atan2(q[0] - pos[0], q[1] - pos[1])
+            out.append(q)
+        pos = q
         i = nxt
     return out, _rate_violations(out, math.radians(bearing_deg), turn_radius_m)
+
+
+@dataclass(frozen=True)
+class _Ahead:
+    """The path ahead of the forward-only vehicle, and how far it looks along it.
+
+    Attributes
+    ----------
+    pts, cum
+        The wall-following path and the distance along it to each point, metres.
+    n
+        Index of the path's last point.
+    window_m, along_m
+        Farthest straight-line and along-path look-ahead, metres.
+    turn_radius_m
+        The vehicle's turning radius, metres.
+    final_course
+        Course of the path's last leg, radians (the track the vehicle goes on with), or ``None``.
+    clear
+        Whether a straight leg is on free cells.
+    """
+
+    pts: list[XY]
+    cum: list[float]
+    n: int
+    window_m: float
+    along_m: float
+    res: float
+    turn_radius_m: float
+    final_course: float | None
+    clear: Callable[[XY, XY], bool]
+
+    @classmethod
+    def of(cls, path: list[XY], grid: FollowGrid, window_m: float, turn_radius_m: float) -> _Ahead:
+        cum = [0.0]
+        for a, b in zip(path[:-1], path[1:]):
+            cum.append(cum[-1] + math.dist(a, b))
+        n = len(path) - 1
+        # The path's last leg is the track the vehicle goes on with: arrive
+        # at its end on a course that can turn onto it.
+        fx, fy = path[n][0] - path[n - 1][0], path[n][1] - path[n - 1][1]
+        final = math.atan2(fx, fy) if math.hypot(fx, fy) > 1e-9 else None
+        return cls(path, cum, n, window_m, 4.0 * window_m, grid.spec.resolution, turn_radius_m, final, grid.clear)
+
+    def search(self, at: XY, head: float, i0: int) -> tuple[int, int]:
+        """Farthest path points ahead of ``i0`` reachable from ``at``: within the rate, and forward at all.
+
+        Scans from the far end of the look-ahead back towards ``i0`` and
+        stops at the first point within the rate: the farthest forward one
+        is met on the way. ``-1`` where there is none.
+        """
+        px, py = at
+        j_max = i0 + 1
+        while j_max + 1 <= self.n and self.cum[j_max + 1] - self.cum[i0] <= self.along_m + self.res:
+            j_max += 1
+        best_fwd = -1
+        for j in range(j_max, i0, -1):
+            qx, qy = self.pts[j]
+            d = math.hypot(qx - px, qy - py)
+            if d <= 1e-9:
+                return j, j
+            if d > self.window_m:
+                continue
+            course = math.atan2(qx - px, qy - py)
+            turn = abs((course - head + math.pi) % (2 * math.pi) - math.pi)
+            if j == self.n and self.final_course is not None:
+                onto = abs((self.final_course - course + math.pi) % (2 * math.pi) - math.pi)
+                turn = max(turn, onto)
+            if turn > math.pi / 2 + 1e-9:
+                continue
+            limit = d / self.turn_radius_m if self.turn_radius_m > 0 else math.pi
+            if best_fwd < 0 or turn <= limit + 1e-9:
+                if not self.clear((px, py), (qx, qy)):
+                    continue
+                if best_fwd < 0:
+                    best_fwd = j
+                if turn <= limit + 1e-9:
+                    return j, best_fwd
+        return -1, best_fwd
 
 
 def _rate_violations(path: list[XY], heading: float, turn_radius_m: float) -> int:

@@ -54,7 +54,7 @@ from usvplan.avoid.base import AvoidContext, Bypass
 from usvplan.avoid.decision import decide_mode, measure_borders, observation_point
 from usvplan.avoid.forward import forward_only
 from usvplan.geometry import XY, path_length
-from usvplan.grid.follow import FollowGrid, Hand, Hit, follow, follow_turning_back
+from usvplan.grid.follow import FollowGrid, Hand, Hit, Outcome, follow, follow_turning_back
 from usvplan.grid.line import reentry
 
 
@@ -87,87 +87,80 @@ class MultiMode:
         may use three of them.
         """
         budget = 3 * budget
-        bearing = hit.mline.bearing_deg
-        lengths = measure_borders(self.ctx.sensor, observation_point(hit, self.ctx.sensor.params.range_m), bearing)
+        lengths = measure_borders(self.ctx.sensor, observation_point(hit, self.ctx.sensor.params.range_m), hit.mline.bearing_deg)
         mode = decide_mode(lengths, self.ctx.spacing_m)
         notes: list[str] = []
-        cells: list[int]
-        leave: XY | None
-        hand: Hand
+        way: _Way | None = None
         if mode == "3":
-            looped = _mode3(grid, hit, budget, turn_back=not self.forward)
-            if looped is None:
+            way = _mode3(grid, hit, budget, turn_back=not self.forward)
+            if way is None:
                 notes.append("mode 3 could not close its loop round the obstacle: went round as mode 1")
                 mode = "1"
-            else:
-                cells, leave, hand = looped
-        if mode != "3":
-            hand = "right" if mode == "1" else "left"
-            limit = self.ctx.patience * obstacle_depth(grid, hit) + 2.0 * self.ctx.spacing_m
-            patience = int(2.0 * limit / grid.spec.resolution) + 16
-            cells, tr, hand = follow_turning_back(grid, hit, hand, budget, patience=patience, first_exit=True)
-            if tr.outcome == "unreachable":
-                # The M-line's exit beyond the obstacle is not on this border
-                # (the obstacle only dips into the track's band there): leave
-                # at any crossing closer to the goal, as Bug2 does.
-                cells, tr, hand = follow_turning_back(grid, hit, hand, budget, patience=patience)
-                notes.append("the M-line's exit was not on the border followed: left at the next crossing")
-            leave = tr.leave_point
-            if len(cells) > len(tr.cells):
-                notes.append("turned back (grid edge or long border) and went round the other side")
-            outcome = tr.outcome
-        else:
-            outcome = "left"
-        path: list[XY] = [hit.point] + [grid.centre(i) for i in cells]
-        if leave is not None:
-            path.append(leave)
+        if way is None:
+            way = self._round_one_side(grid, hit, budget, "right" if mode == "1" else "left", notes)
+        path: list[XY] = [hit.point] + [grid.centre(i) for i in way.cells]
+        if way.leave is not None:
+            path.append(way.leave)
         resume: XY | None = None
         violations = 0
-        if self.forward and leave is not None:
-            # Rejoin the track heading along it: aim a window past the leave
-            # point on the M-line, so the last leg turns onto the track.
-            ml = hit.mline
-            w_ = self.window_m(grid)
-            clear = grid.clear
-
-            t_ahead = ml.t(leave) + w_ / max(ml.length, 1e-9)
-            tail: list[XY] = []
-            if t_ahead < 1.0:
-                tail = [ml.point(t_ahead)]
-            else:
-                # The window reaches the goal: on to it, and turn onto the
-                # next leg for what is left of the window.
-                tail = [ml.b]
-                if hit.next_bearing_deg is not None:
-                    nb = math.radians(hit.next_bearing_deg)
-                    rest = max((t_ahead - 1.0) * ml.length, 0.5 * w_)
-                    tail.append((ml.b[0] + rest * math.sin(nb), ml.b[1] + rest * math.cos(nb)))
-            prev = leave
-            for q in tail:
-                if math.dist(prev, q) > 1e-6 and clear(prev, q):
-                    path = path + [q]
-                    resume = q
-                    prev = q
-                else:
-                    break
-            arriving = hit.heading_deg if hit.heading_deg is not None else bearing
+        if self.forward and way.leave is not None:
+            path, resume = self._onto_track(path, grid, hit, way.leave)
+            arriving = hit.heading_deg if hit.heading_deg is not None else hit.mline.bearing_deg
             path, violations = forward_only(path, grid, arriving, self.window_m(grid), self.ctx.turn_radius_m)
             if violations:
                 notes.append(f"{violations} turn(s) beyond the turn rate where no forward way within it was clear")
         return Bypass(
             path=path,
-            leave=leave,
-            outcome=outcome,
+            leave=way.leave,
+            outcome=way.outcome,
             mode=mode,
-            side="port" if hand == "right" else "starboard",
+            side="port" if way.hand == "right" else "starboard",
             l_r_m=lengths.l_r,
             l_l_m=lengths.l_l,
-            steps=len(cells),
+            steps=len(way.cells),
             notes=tuple(notes),
             resume=resume,
             violations=violations,
-            turn_points=self.forward and leave is not None,
+            turn_points=self.forward and way.leave is not None,
         )
+
+    def _round_one_side(self, grid: FollowGrid, hit: Hit, budget: int, hand: Hand, notes: list[str]) -> _Way:
+        """Modes 1 and 2: follow the border with ``hand`` on it, turning back from a long border or the grid's edge."""
+        limit = self.ctx.patience * obstacle_depth(grid, hit) + 2.0 * self.ctx.spacing_m
+        patience = int(2.0 * limit / grid.spec.resolution) + 16
+        cells, tr, hand = follow_turning_back(grid, hit, hand, budget, patience=patience, first_exit=True)
+        if tr.outcome == "unreachable":
+            # The M-line's exit beyond the obstacle is not on this border
+            # (the obstacle only dips into the track's band there): leave
+            # at any crossing closer to the goal, as Bug2 does.
+            cells, tr, hand = follow_turning_back(grid, hit, hand, budget, patience=patience)
+            notes.append("the M-line's exit was not on the border followed: left at the next crossing")
+        if len(cells) > len(tr.cells):
+            notes.append("turned back (grid edge or long border) and went round the other side")
+        return _Way(cells=cells, leave=tr.leave_point, hand=hand, outcome=tr.outcome)
+
+    def _onto_track(self, path: list[XY], grid: FollowGrid, hit: Hit, leave: XY) -> tuple[list[XY], XY | None]:
+        """The path on past the leave point, so that its last leg turns onto the track; and where it resumes.
+
+        Aims a window past the leave point on the M-line; when the window
+        reaches the goal, on to it and onto the next leg for what is left.
+        """
+        ml = hit.mline
+        w_ = self.window_m(grid)
+        t_ahead = ml.t(leave) + w_ / max(ml.length, 1e-9)
+        tail: list[XY] = [ml.point(t_ahead)] if t_ahead < 1.0 else [ml.b]
+        if t_ahead >= 1.0 and hit.next_bearing_deg is not None:
+            nb = math.radians(hit.next_bearing_deg)
+            rest = max((t_ahead - 1.0) * ml.length, 0.5 * w_)
+            tail.append((ml.b[0] + rest * math.sin(nb), ml.b[1] + rest * math.cos(nb)))
+        resume: XY | None = None
+        prev = leave
+        for q in tail:
+            if not (math.dist(prev, q) > 1e-6 and grid.clear(prev, q)):
+                break
+            path = path + [q]
+            resume = prev = q
+        return path, resume
 
     def window_m(self, grid: FollowGrid) -> float:
         """How far ahead, straight, the improved vehicle looks for a forward way: its sensor sees it."""
@@ -188,7 +181,17 @@ def obstacle_depth(grid: FollowGrid, hit: Hit) -> float:
     return seg_len if t is None else t * seg_len
 
 
-def _mode3(grid: FollowGrid, hit: Hit, budget: int, turn_back: bool = True) -> tuple[list[int], XY, Hand] | None:
+@dataclass(frozen=True)
+class _Way:
+    """The way round decided: cells followed, where it leaves the border, the hand on it, how it ended."""
+
+    cells: list[int]
+    leave: XY | None
+    hand: Hand
+    outcome: Outcome
+
+
+def _mode3(grid: FollowGrid, hit: Hit, budget: int, turn_back: bool = True) -> _Way | None:
     """Round the obstacle to port back to the hit, then the shorter way to the far-side crossing.
 
     With ``turn_back`` False (a vehicle that may not go astern) the second
@@ -208,4 +211,4 @@ def _mode3(grid: FollowGrid, hit: Hit, budget: int, turn_back: bool = True) -> t
     else:
         again = tr.cells[k:][::-1]
         hand = "left"
-    return tr.cells + again[1:], x, hand
+    return _Way(cells=tr.cells + again[1:], leave=x, hand=hand, outcome="left")

@@ -21,37 +21,42 @@ from usvplan.world import GridWorld
 GRID_CHOICES = ("water", "reachable", "safe")
 
 
+Charts = Annotated[
+    list[Path],
+    typer.Argument(
+        metavar="CHART...",
+        help="Charts: vector land/coastline (GeoPackage, shapefile, GeoJSON, FlatGeobuf...), "
+        "raster (GeoTIFF, BSB/KAP) or S-57 ENC cells (.000). Obstacles combine.",
+        show_default=False,
+    ),
+]
+Area = Annotated[
+    str, typer.Option("--area", "-a", metavar="AREA", help="Search area polygon file (any GDAL vector format; - for stdin).")
+]
+Output = Annotated[
+    Path, typer.Option("--output", "-o", metavar="GRID.tif", help="GeoTIFF to write (uint8: 0 obstacle, 1 water, 255 no data).")
+]
+Png = Annotated[Path | None, typer.Option("--png", metavar="PREVIEW.png", help="Also write a PNG preview of the grid.")]
+Grid = Annotated[
+    str,
+    typer.Option(
+        "--grid",
+        metavar="water|reachable|safe",
+        help="Which free cells the GeoTIFF marks 1: charted water, water connected to the area's sea, "
+        "or water beyond the safety distance.",
+    ),
+]
+AsJson = Annotated[bool, typer.Option("--json", help="Print the figures as JSON on stdout.")]
+
+
 @app.command("chart")
 def chart_command(
-    charts: Annotated[
-        list[Path],
-        typer.Argument(
-            metavar="CHART...",
-            help="Charts: vector land/coastline (GeoPackage, shapefile, GeoJSON, FlatGeobuf...), "
-            "raster (GeoTIFF, BSB/KAP) or S-57 ENC cells (.000). Obstacles combine.",
-            show_default=False,
-        ),
-    ],
-    area: Annotated[
-        str,
-        typer.Option("--area", "-a", metavar="AREA", help="Search area polygon file (any GDAL vector format; - for stdin)."),
-    ],
-    output: Annotated[
-        Path, typer.Option("--output", "-o", metavar="GRID.tif", help="GeoTIFF to write (uint8: 0 obstacle, 1 water, 255 no data).")
-    ],
-    png: Annotated[
-        Path | None, typer.Option("--png", metavar="PREVIEW.png", help="Also write a PNG preview of the grid.")
-    ] = None,
-    grid: Annotated[
-        str,
-        typer.Option(
-            "--grid",
-            metavar="water|reachable|safe",
-            help="Which free cells the GeoTIFF marks 1: charted water, water connected to the area's sea, "
-            "or water beyond the safety distance.",
-        ),
-    ] = "water",
-    as_json: Annotated[bool, typer.Option("--json", help="Print the figures as JSON on stdout.")] = False,
+    charts: Charts,
+    area: Area,
+    output: Output,
+    png: Png = None,
+    grid: Grid = "water",
+    as_json: AsJson = False,
     resolution: o.Resolution = o.DEFAULT_RESOLUTION_M,
     safety: o.Safety = o.DEFAULT_SAFETY_M,
     sensor_range: o.SensorRange = o.DEFAULT_SENSOR_RANGE_M,

@@ -28,7 +28,7 @@ from usvplan.crs import WGS84, grid_bearing_of_true_north, to_crs
 from usvplan.errors import EXIT_COVERAGE, ParameterError, UsvplanWarning
 from usvplan.geometry import XY
 from usvplan.io.atomic import OutputSet
-from usvplan.io.inputs import LoadedWorld, load_world
+from usvplan.io.inputs import LoadedWorld, WorldRequest, load_world
 from usvplan.io.plan_files import GpxOptions, PlanFiles, write_plan
 from usvplan.io.vector import read_obstacle_polygons
 from usvplan.mission import Mission, MissionParams
@@ -146,31 +146,56 @@ def plan_command(
     """
     t0 = time.perf_counter()
     say = Messages(quiet=quiet, verbose=verbose)
-    sensor = SensorParams(range_m=sensor_range)
-    params = MissionParams(
-        sweep=SweepParams(spacing_m=spacing if spacing is not None else default_spacing(sensor.range_m), angle_deg=angle),
-        sensor=sensor,
-        vehicle=Vehicle(speed_kn=speed, turn_rate_deg_s=turn_rate),
-        planner=planner,
-        smooth=not no_smooth,
-        fill=not no_fill,
-        footprint=footprint,  # type: ignore[arg-type]  # validated by MissionParams
-        turn_radius_m=turn_radius,
-        seed=seed,
-    )
+    params = mission_params(spacing=spacing, angle=angle, sensor_range=sensor_range, speed=speed, turn_rate=turn_rate,
+                            planner=planner, smooth=not no_smooth, fill=not no_fill, footprint=footprint,
+                            turn_radius=turn_radius, seed=seed)
     files = PlanFiles(folder=out, geojson=output, map=not no_map)
     gpx = GpxOptions(max_route_points=max_route_points, time=parse_time(start_time))
     check_percent(min_coverage)
     start_lonlat = parse_lonlat(start, "start") if start is not None else None
-    grid = o.grid_params(resolution=resolution, sensor_range=sensor_range, safety=safety, margin=margin, max_cells=max_cells)
     charts = o.chart_options(
         layer=layer, band=band, water_values=water_values, land_values=land_values, threshold=threshold, otsu=otsu,
         water_side=water_side, land_color=land_color, water_color=water_color, color_tolerance=color_tolerance,
         min_speck=min_speck, min_depth=min_depth, hazard_radius=hazard_radius, no_structures=no_structures,
     )
+    grid = o.grid_params(resolution=resolution, sensor_range=sensor_range, safety=safety, margin=margin, max_cells=max_cells)
     request = o.world_request(area, chart, charts, grid, safety, crs, area_crs)
     outputs = OutputSet(overwrite=overwrite, create_dirs=True)
     targets = files.targets(outputs)
+    loaded, mission, info = _plan(request, params, unknown, start_lonlat, say)
+    write_plan(outputs, targets, files, mission, info, gpx, runtime_s=time.perf_counter() - t0)
+    _summary(mission, targets, say)
+    if min_coverage is not None and mission.coverage.percent < min_coverage:
+        echo_err(
+            f"usvplan: coverage {mission.coverage.percent:.2f} % is below --min-coverage {min_coverage:g} % "
+            "(the files are written)"
+        )
+        raise typer.Exit(EXIT_COVERAGE)
+
+
+def mission_params(
+    *, spacing: float | None, angle: float | None, sensor_range: float, speed: float, turn_rate: float, planner: str,
+    smooth: bool, fill: bool, footprint: str, turn_radius: float | None, seed: int,
+) -> MissionParams:
+    """The mission's parameters from the options (launch position and true north are placed once the world is loaded)."""
+    sensor = SensorParams(range_m=sensor_range)
+    return MissionParams(
+        sweep=SweepParams(spacing_m=spacing if spacing is not None else default_spacing(sensor.range_m), angle_deg=angle),
+        sensor=sensor,
+        vehicle=Vehicle(speed_kn=speed, turn_rate_deg_s=turn_rate),
+        planner=planner,
+        smooth=smooth,
+        fill=fill,
+        footprint=footprint,  # type: ignore[arg-type]  # validated by MissionParams
+        turn_radius_m=turn_radius,
+        seed=seed,
+    )
+
+
+def _plan(
+    request: WorldRequest, params: MissionParams, unknown: Path | None, start_lonlat: XY | None, say: Messages
+) -> tuple[LoadedWorld, Mission, RunInfo]:
+    """Load the world and plan the mission; print the warnings raised on the way."""
     with _recorded_warnings() as notes:
         with say.status("reading and rasterising the charts"):
             loaded = load_world(request)
@@ -183,14 +208,7 @@ def plan_command(
         say.warn(line)
     for c in loaded.charts:
         say.detail(f"{c.source}: {c.description}")
-    write_plan(outputs, targets, files, mission, info, gpx, runtime_s=time.perf_counter() - t0)
-    _summary(mission, targets, say)
-    if min_coverage is not None and mission.coverage.percent < min_coverage:
-        echo_err(
-            f"usvplan: coverage {mission.coverage.percent:.2f} % is below --min-coverage {min_coverage:g} % "
-            "(the files are written)"
-        )
-        raise typer.Exit(EXIT_COVERAGE)
+    return loaded, mission, info
 
 
 def check_percent(value: float | None) -> None:

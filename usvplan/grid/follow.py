@@ -27,10 +27,11 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+import numpy.typing as npt
 
 from usvplan.errors import SimulationFault
 from usvplan.geometry import XY, Mask, bearing_deg
-from usvplan.grid.line import segment_cells, segment_clear_cells
+from usvplan.grid.line import SegmentCells, segment_cells, segment_clear_cells
 from usvplan.grid.spec import GridSpec
 
 #: Directions: 0 east, 1 north, 2 west, 3 south (row 0 is the north edge).
@@ -87,6 +88,10 @@ class FollowGrid:
         if not (0 <= r < s.rows and 0 <= c < s.cols):
             return False
         return bool(self.cells[r * self.cols + c])
+
+    def free_rc(self, row: int, col: int) -> bool:
+        """Whether cell ``(row, col)`` is on the grid and free."""
+        return 0 <= row < self.spec.rows and 0 <= col < self.spec.cols and bool(self.mask[row, col])
 
     def clear(self, a: XY, b: XY) -> bool:
         """Whether every cell the segment ``a -> b`` touches (corner cells included) is free."""
@@ -299,83 +304,76 @@ def first_block(grid: FollowGrid, mline: MLine, start: XY, leg: int) -> Hit | No
 
     Returns ``None`` when the whole way is free. The hit's cell is the last
     free cell the vehicle is in; its blocked cell is a 4-neighbour of it.
-    The caller makes sure ``start`` is in a free cell (:meth:`FollowGrid.free_at`);
+    The caller makes sure ``start`` is in a free cell (:meth:`FollowGrid.free_at`).
 
     Raises
     ------
     SimulationFault
         When it is not: a bug in the caller, not a user's mistake.
     """
-    spec = grid.spec
-    sc = segment_cells(spec, start, mline.b)
-    rows, cols = sc.rows, sc.cols
-    inside = spec.contains_rc(rows, cols)
-    rr = np.clip(rows, 0, spec.rows - 1)
-    cc = np.clip(cols, 0, spec.cols - 1)
-    ok = inside & grid.mask[rr, cc]
-    bad_corner = np.zeros_like(ok)
-    corners = np.flatnonzero(sc.corner)
-    for i in corners:
-        (r1, c1), (r2, c2) = sc.side_cells(int(i))
-        f1 = 0 <= r1 < spec.rows and 0 <= c1 < spec.cols and bool(grid.mask[r1, c1])
-        f2 = 0 <= r2 < spec.rows and 0 <= c2 < spec.cols and bool(grid.mask[r2, c2])
-        if not (f1 and f2):
-            bad_corner[i] = True
-    blocked = ~ok | bad_corner
+    sc = segment_cells(grid.spec, start, mline.b)
+    blocked = _blocked_steps(grid, sc)
     if not blocked.any():
         return None
     j = int(np.argmax(blocked))
-    seg = MLine(start, mline.b)
     if j == 0:
-        # The start is on a cell boundary, in a free cell by the point rule,
-        # and the segment leaves through the blocked neighbour: a hit at once.
-        own = grid.cell_of(*start) if grid.free_at(*start) else -1
-        first = grid.index(int(rows[0]), int(cols[0])) if bool(inside[0]) else -1
-        if own >= 0 and first >= 0 and own != first:
-            orow, ocol = grid.rc(own)
-            step = (int(rows[0]) - orow, int(cols[0]) - ocol)
-            if step in _DIRECTIONS:
-                return Hit(
-                    mline=mline, point=start, t=mline.t(start), cell=own, blocked=first,
-                    direction=_DIRECTIONS[step], leg=leg, t_from=mline.t(start),
-                )
-        raise SimulationFault("the vehicle found itself in a blocked cell")
-
-    def on_mline(t_seg: float) -> tuple[XY, float]:
-        p = seg.point(t_seg)
-        return p, mline.t(p)
-
+        return _hit_at_start(grid, mline, start, leg, sc)
+    seg = MLine(start, mline.b)
     if sc.corner[j]:
         (r1, c1), (r2, c2) = sc.side_cells(j)
-        f1 = 0 <= r1 < spec.rows and 0 <= c1 < spec.cols and bool(grid.mask[r1, c1])
-        f2 = 0 <= r2 < spec.rows and 0 <= c2 < spec.cols and bool(grid.mask[r2, c2])
+        f1, f2 = grid.free_rc(r1, c1), grid.free_rc(r2, c2)
         if not (f1 and f2):
-            h_rc = (int(rows[j - 1]), int(cols[j - 1]))
+            h_rc = (int(sc.rows[j - 1]), int(sc.cols[j - 1]))
             b_rc = (r1, c1) if not f1 else (r2, c2)
-            point, t = on_mline(float((sc.t0[j - 1] + sc.t1[j - 1]) / 2.0))
+            t_seg = float((sc.t0[j - 1] + sc.t1[j - 1]) / 2.0)
         else:
             # Both corner cells free, the next main cell blocked: the vehicle
             # reaches the corner point and stands in a corner cell beside it.
-            h_rc = (r1, c1)
-            b_rc = (int(rows[j]), int(cols[j]))
-            point, t = on_mline(float(sc.t0[j]))
+            h_rc, b_rc = (r1, c1), (int(sc.rows[j]), int(sc.cols[j]))
+            t_seg = float(sc.t0[j])
     else:
-        h_rc = (int(rows[j - 1]), int(cols[j - 1]))
-        b_rc = (int(rows[j]), int(cols[j]))
-        point, t = on_mline(float((sc.t0[j - 1] + sc.t1[j - 1]) / 2.0))
-    dr, dc = b_rc[0] - h_rc[0], b_rc[1] - h_rc[1]
-    direction = _DIRECTIONS[(dr, dc)]
-    point = into_cell(grid, point, grid.index(*h_rc))
+        h_rc, b_rc = (int(sc.rows[j - 1]), int(sc.cols[j - 1])), (int(sc.rows[j]), int(sc.cols[j]))
+        t_seg = float((sc.t0[j - 1] + sc.t1[j - 1]) / 2.0)
+    p = seg.point(t_seg)
     return Hit(
         mline=mline,
-        point=point,
-        t=t,
+        point=into_cell(grid, p, grid.index(*h_rc)),
+        t=mline.t(p),
         cell=grid.index(*h_rc),
         blocked=grid.index(*b_rc),
-        direction=direction,
+        direction=_DIRECTIONS[(b_rc[0] - h_rc[0], b_rc[1] - h_rc[1])],
         leg=leg,
         t_from=mline.t(start),
     )
+
+
+def _blocked_steps(grid: FollowGrid, sc: SegmentCells) -> npt.NDArray[np.bool_]:
+    """For each main cell of a segment: blocked, or reached through a corner beside a blocked cell."""
+    spec = grid.spec
+    inside = spec.contains_rc(sc.rows, sc.cols)
+    ok = inside & grid.mask[np.clip(sc.rows, 0, spec.rows - 1), np.clip(sc.cols, 0, spec.cols - 1)]
+    bad_corner = np.zeros_like(ok)
+    for i in np.flatnonzero(sc.corner):
+        (r1, c1), (r2, c2) = sc.side_cells(int(i))
+        bad_corner[i] = not (grid.free_rc(r1, c1) and grid.free_rc(r2, c2))
+    return ~ok | bad_corner
+
+
+def _hit_at_start(grid: FollowGrid, mline: MLine, start: XY, leg: int, sc: SegmentCells) -> Hit:
+    """The hit when the very first cell of the way is blocked.
+
+    The start is on a cell boundary, in a free cell by the point rule, and
+    the segment leaves through the blocked neighbour: a hit at once.
+    """
+    own = grid.cell_of(*start) if grid.free_at(*start) else -1
+    first = grid.index(int(sc.rows[0]), int(sc.cols[0])) if grid.spec.contains_rc(sc.rows[0], sc.cols[0]) else -1
+    if own >= 0 and first >= 0 and own != first:
+        orow, ocol = grid.rc(own)
+        step = (int(sc.rows[0]) - orow, int(sc.cols[0]) - ocol)
+        if step in _DIRECTIONS:
+            t = mline.t(start)
+            return Hit(mline=mline, point=start, t=t, cell=own, blocked=first, direction=_DIRECTIONS[step], leg=leg, t_from=t)
+    raise SimulationFault("the vehicle found itself in a blocked cell")
 
 
 def start_direction(hit_direction: int, hand: Hand) -> int:
@@ -406,107 +404,128 @@ def follow(
     budget
         Most iterations (moves and turns) allowed.
     stop_at_leave
-        Stop at the first point where the Bug2 leave rule holds: the
-        follower crosses the M-line closer to the goal than the hit point
-        and the way along the M-line towards the goal is open. Otherwise
+        Stop where the Bug2 leave rule first holds (the follower crosses the
+        M-line closer to the goal than the hit, with the way on open); else
         follow until the loop closes, recording every such crossing.
     stop_at_edge
-        Stop (outcome ``"edge"``) on reaching the grid's edge: the edge is
-        a wall but not an obstacle to go round, so the caller turns back.
+        Stop (``"edge"``) at the grid's edge: a wall, not an obstacle to go
+        round, so the caller turns back.
     first_exit
-        Leave only where the M-line comes out of the obstacle met (at the
-        hit's ``t_exit``, within a cell and a half), not at any crossing
-        closer to the goal: no reachable stretch of the M-line is skipped.
+        Leave only where the M-line comes out of the obstacle met (the hit's
+        ``t_exit``, within a cell and a half), so no reachable stretch of it
+        is skipped.
     """
-    cells = grid.cells
-    edge = grid.edge if stop_at_edge else bytearray(len(grid.cells))
-    off = grid.offsets
-    s = grid.spec
-    res = s.resolution
-    west, north, cols = s.west, s.north, grid.cols
-    ml = hit.mline
-    ax, ay = ml.a
-    dx, dy = ml.b[0] - ax, ml.b[1] - ay
-    length = math.hypot(dx, dy)
-    ux, uy = (dx / length, dy / length) if length > 0 else (0.0, 0.0)
-    den = length * length if length > 0 else 1.0
-    t_min = hit.t + 0.5 * res / max(length, res)
-    # Crossings of the line's extension beyond the goal are not on the M-line.
-    t_max = 1.0 + 1e-9
-    if first_exit and hit.t_exit < 1.0:
-        t_max = min(t_max, hit.t_exit + 1.5 * res / max(length, res))
-    turn_wall = -1 if hand == "right" else 1  # towards the wall
-    turn_away = -turn_wall
-
-    def centre(i: int) -> tuple[float, float]:
-        r, c = divmod(i, cols)
-        return west + (c + 0.5) * res, north - (r + 0.5) * res
-
-    def side(x: float, y: float) -> float:
-        return (y - ay) * ux - (x - ax) * uy
-
-    # Reaching the goal's cell, or a free 4-neighbour of it, ends the bypass
-    # at the goal: a goal at the edge of the water may be met before any
-    # crossing of the M-line short of it.
-    gr = math.floor((north - ml.b[1]) / res)
-    gc = math.floor((ml.b[0] - west) / res)
-    goal_near: set[int] = set()
-    if 0 <= gr < s.rows and 0 <= gc < s.cols and cells[gr * cols + gc]:
-        g = gr * cols + gc
-        goal_near = {g} | {g + o for o in off if cells[g + o]}
-    c0 = hit.cell
-    d0 = start_direction(hit.direction, hand)
-    c, d = c0, d0
-    path = [c0]
-    seen = {c0 * 4 + d0: 0}
+    cells, off, cols, edge = grid.cells, grid.offsets, grid.cols, grid.edge if stop_at_edge else bytearray(len(grid.cells))
+    res, west, north = grid.spec.resolution, grid.spec.west, grid.spec.north
+    rule, goal_near = _LeaveRule.of(grid, hit, first_exit), _goal_cells(grid, hit.mline.b)
+    side = rule.side
+    turn_wall = -1 if hand == "right" else 1  # towards the wall; away is the opposite
+    c, d = hit.cell, start_direction(hit.direction, hand)
+    path, seen = [c], {c * 4 + d: 0}
     crossings: list[tuple[int, float, XY]] = []
-    px, py = centre(c0)
+    px, py = grid.centre(c)
     sp = side(px, py)
-    spins = 0
-    steps = 0
+    spins = steps = 0
     while steps < budget:
         steps += 1
         wall_dir = (d + turn_wall) % 4
-        nxt = c + off[wall_dir]
-        if cells[nxt]:
-            d = wall_dir
+        if cells[c + off[wall_dir]]:
+            d, spins = wall_dir, 0
+        elif cells[c + off[d]]:
+            spins = 0
         else:
-            nxt = c + off[d]
-            if not cells[nxt]:
-                d = (d + turn_away) % 4
-                spins += 1
-                if spins >= 4:
-                    return Trace(path, None, None, False, crossings, "trapped", steps)
-                key = c * 4 + d
-                if key in seen:
-                    return Trace(path, None, None, True, crossings, "unreachable", steps)
-                seen[key] = len(path) - 1
-                continue
-        spins = 0
-        c = nxt
-        path.append(c)
-        qx, qy = centre(c)
-        sq = side(qx, qy)
-        if c in goal_near:
-            crossings.append((len(path) - 1, 1.0, ml.b))
-            if stop_at_leave:
-                return Trace(path, len(path) - 1, ml.b, False, crossings, "left", steps)
-        elif (sp > 0.0 >= sq) or (sp < 0.0 <= sq) or (sq == 0.0 and sp != 0.0):
-            lam = sp / (sp - sq) if sp != sq else 1.0
-            xx, xy_ = px + lam * (qx - px), py + lam * (qy - py)
-            t = ((xx - ax) * dx + (xy_ - ay) * dy) / den
-            if t_min < t <= t_max and _open_towards_goal(grid, xx, xy_, ux, uy, res, t, length):
-                crossings.append((len(path) - 1, t, (xx, xy_)))
+            d = (d - turn_wall) % 4
+            spins += 1
+            if spins >= 4:
+                return Trace(path, None, None, False, crossings, "trapped", steps)
+        if not spins:
+            c += off[d]
+            path.append(c)
+            rr, cc = divmod(c, cols)
+            qx, qy = west + (cc + 0.5) * res, north - (rr + 0.5) * res
+            sq = side(qx, qy)
+            at: tuple[float, XY] | None = None
+            if c in goal_near:
+                at = (1.0, hit.mline.b)
+            elif (sp > 0.0 >= sq) or (sp < 0.0 <= sq) or (sq == 0.0 and sp != 0.0):
+                at = rule.leave(px, py, sp, qx, qy, sq)
+            if at is not None:
+                crossings.append((len(path) - 1, at[0], at[1]))
                 if stop_at_leave:
-                    return Trace(path, len(path) - 1, (xx, xy_), False, crossings, "left", steps)
-        px, py, sp = qx, qy, sq
-        if edge[c]:
-            return Trace(path, None, None, False, crossings, "edge", steps)
-        key = c * 4 + d
-        if key in seen:
+                    return Trace(path, len(path) - 1, at[1], False, crossings, "left", steps)
+            px, py, sp = qx, qy, sq
+            if edge[c]:
+                return Trace(path, None, None, False, crossings, "edge", steps)
+        if c * 4 + d in seen:
             return Trace(path, None, None, True, crossings, "unreachable", steps)
-        seen[key] = len(path) - 1
+        seen[c * 4 + d] = len(path) - 1
     return Trace(path, None, None, False, crossings, "budget", steps)
+
+
+def _goal_cells(grid: FollowGrid, goal: XY) -> set[int]:
+    """The goal's cell and its free 4-neighbours, if the goal's cell is free.
+
+    Reaching one ends the bypass at the goal: a goal at the edge of the
+    water may be met before any crossing of the M-line short of it.
+    """
+    s = grid.spec
+    gr = math.floor((s.north - goal[1]) / s.resolution)
+    gc = math.floor((goal[0] - s.west) / s.resolution)
+    if not (0 <= gr < s.rows and 0 <= gc < s.cols and grid.cells[gr * grid.cols + gc]):
+        return set()
+    g = gr * grid.cols + gc
+    return {g} | {g + o for o in grid.offsets if grid.cells[g + o]}
+
+
+@dataclass(frozen=True)
+class _LeaveRule:
+    """The M-line as the follower checks it: which side a cell centre is on, and where it may leave.
+
+    A crossing counts when it lies beyond the hit point (by half a cell),
+    no farther than ``t_max`` (the goal, or the M-line's exit from the
+    obstacle with ``first_exit``), and the way on towards the goal is open.
+    """
+
+    grid: FollowGrid
+    ax: float
+    ay: float
+    dx: float
+    dy: float
+    length: float
+    ux: float
+    uy: float
+    t_min: float
+    t_max: float
+
+    @classmethod
+    def of(cls, grid: FollowGrid, hit: Hit, first_exit: bool) -> _LeaveRule:
+        res = grid.spec.resolution
+        (ax, ay), (bx, by) = hit.mline.a, hit.mline.b
+        dx, dy = bx - ax, by - ay
+        length = math.hypot(dx, dy)
+        ux, uy = (dx / length, dy / length) if length > 0 else (0.0, 0.0)
+        # Crossings of the line's extension beyond the goal are not on the M-line.
+        t_max = 1.0 + 1e-9
+        if first_exit and hit.t_exit < 1.0:
+            t_max = min(t_max, hit.t_exit + 1.5 * res / max(length, res))
+        t_min = hit.t + 0.5 * res / max(length, res)
+        return cls(grid, ax, ay, dx, dy, length, ux, uy, t_min, t_max)
+
+    def side(self, x: float, y: float) -> float:
+        """Signed distance of ``(x, y)`` from the line, metres (positive to the left)."""
+        return (y - self.ay) * self.ux - (x - self.ax) * self.uy
+
+    def leave(self, px: float, py: float, sp: float, qx: float, qy: float, sq: float) -> tuple[float, XY] | None:
+        """The leave point where the step from ``p`` (side ``sp``) to ``q`` (side ``sq``), which crosses the line, may leave."""
+        lam = sp / (sp - sq) if sp != sq else 1.0
+        x, y = px + lam * (qx - px), py + lam * (qy - py)
+        den = self.length * self.length if self.length > 0 else 1.0
+        t = ((x - self.ax) * self.dx + (y - self.ay) * self.dy) / den
+        if not (self.t_min < t <= self.t_max):
+            return None
+        if not _open_towards_goal(self.grid, x, y, self.ux, self.uy, self.grid.spec.resolution, t, self.length):
+            return None
+        return t, (x, y)
 
 
 def _open_towards_goal(grid: FollowGrid, x: float, y: float, ux: float, uy: float, res: float, t: float, length: float) -> bool:

@@ -54,33 +54,59 @@ def read_enc(path: str, local_crs: CRS, window: BBox, options: EncOptions) -> Ve
     options
         Depth threshold, hazard radius, structures.
     """
-    names = {n for n, _ in list_vector_layers(path)}
-    enc_crs = CRS.from_epsg(4326)
-    bbox = bbox_in(local_crs, enc_crs, window)
-    clip = box(*window)
-
-    def layer(name: str, columns: tuple[str, ...] = ()) -> Layer | None:
-        if name not in names:
-            return None
-        lay = read_layer(path, path, layer=name, bbox=bbox, columns=columns)
-        if lay.crs is not None:
-            nonlocal enc_crs
-            enc_crs = lay.crs
-        return lay
-
-    def local(geoms: list[BaseGeometry]) -> list[BaseGeometry]:
-        kept = [g for g in geoms if g is not None and not g.is_empty]
-        return list(to_crs_many(kept, enc_crs, local_crs))
-
-    coverage_geom = _coverage(path, names, enc_crs, local_crs)
+    cell = _Cell(path, local_crs, window)
+    coverage_geom = _coverage(path, cell.names, cell.crs, local_crs)
     if coverage_geom.is_empty:
         raise FileInputError(path, "has no M_COVR coverage with data (CATCOV = 1)")
+    water, desc = _deep_water(cell, options)
+    hazard_polys, walls, counts = _hazards(cell, options)
+    clip = box(*window)
+    obstacles = [coverage_geom.intersection(clip).difference(water)] + [h.intersection(clip) for h in hazard_polys]
+    walls = [w.intersection(clip) for w in walls]
+    desc += [f"{n} {k}" for k, n in counts.items() if n]
+    return VectorChart(
+        source=path,
+        obstacles=GeometryCollection([o for o in obstacles if not o.is_empty]),
+        walls=GeometryCollection([w for w in walls if not w.is_empty]),
+        coverage=coverage_geom,
+        extent=tuple(float(v) for v in coverage_geom.bounds),  # type: ignore[arg-type]
+        lines_enclose_land=False,
+        description=", ".join(desc),
+    )
 
+
+class _Cell:
+    """An S-57 cell's layers, read over the grid's window and moved into the local CRS."""
+
+    def __init__(self, path: str, local_crs: CRS, window: BBox) -> None:
+        self.path = path
+        self.names = {n for n, _ in list_vector_layers(path)}
+        self.local_crs = local_crs
+        # S-57 is WGS 84 by definition; a layer that says otherwise is believed.
+        self.crs = CRS.from_epsg(4326)
+        self.bbox = bbox_in(local_crs, self.crs, window)
+
+    def layer(self, name: str, columns: tuple[str, ...] = ()) -> Layer | None:
+        """One layer's features in the window, or ``None`` when the cell has no such layer."""
+        if name not in self.names:
+            return None
+        lay = read_layer(self.path, self.path, layer=name, bbox=self.bbox, columns=columns)
+        if lay.crs is not None:
+            self.crs = lay.crs
+        return lay
+
+    def local(self, geoms: list[BaseGeometry]) -> list[BaseGeometry]:
+        """Geometries in the local CRS (empty ones dropped)."""
+        kept = [g for g in geoms if g is not None and not g.is_empty]
+        return list(to_crs_many(kept, self.crs, self.local_crs))
+
+
+def _deep_water(cell: _Cell, options: EncOptions) -> tuple[BaseGeometry, list[str]]:
+    """Depth areas at least ``min_depth_m`` deep, in the local CRS, and what was read."""
     water_parts: list[BaseGeometry] = []
-    shallow = 0
-    unknown_depth = 0
+    shallow = unknown_depth = 0
     for name in DEPTH_LAYERS:
-        lay = layer(name, ("DRVAL1",))
+        lay = cell.layer(name, ("DRVAL1",))
         if lay is None:
             continue
         drval1 = lay.attributes.get("DRVAL1")
@@ -90,54 +116,40 @@ def read_enc(path: str, local_crs: CRS, window: BBox, options: EncOptions) -> Ve
             d = float(drval1[i]) if drval1 is not None and drval1[i] is not None else float("nan")
             if not np.isfinite(d):
                 unknown_depth += 1
-                continue
-            if d < options.min_depth_m:
+            elif d < options.min_depth_m:
                 shallow += 1
-                continue
-            water_parts.append(g if g.is_valid else make_polygonal_valid(g))
-    water = shapely.union_all(local(water_parts)) if water_parts else GeometryCollection()
-
-    hazard_polys: list[BaseGeometry] = []
-    walls: list[BaseGeometry] = []
-    counts: dict[str, int] = {}
-    point_layers = HAZARD_LAYERS + (STRUCTURE_LAYERS if options.structures else ()) + ("LNDARE",)
-    for name in point_layers:
-        lay = layer(name)
-        if lay is None:
-            continue
-        counts[name] = 0
-        for g in local(list(lay.geoms)):
-            for part in shapely.get_parts(g):
-                counts[name] += 1
-                kind = part.geom_type
-                if kind == "Point":
-                    hazard_polys.append(part.buffer(options.hazard_radius_m))
-                elif kind in ("LineString", "LinearRing"):
-                    walls.append(part)
-                elif kind == "Polygon":
-                    hazard_polys.append(part if part.is_valid else make_polygonal_valid(part))
-
-    covered = coverage_geom.intersection(clip)
-    not_water = covered.difference(water)
-    obstacles = [not_water] + [h.intersection(clip) for h in hazard_polys]
-    obstacles = [o for o in obstacles if not o.is_empty]
-    walls = [w.intersection(clip) for w in walls]
-    walls = [w for w in walls if not w.is_empty]
+            else:
+                water_parts.append(g if g.is_valid else make_polygonal_valid(g))
+    water = shapely.union_all(cell.local(water_parts)) if water_parts else GeometryCollection()
     desc = [f"{len(water_parts)} depth areas at least {options.min_depth_m:g} m"]
     if shallow:
         desc.append(f"{shallow} shallower")
     if unknown_depth:
         desc.append(f"{unknown_depth} of unknown depth")
-    desc += [f"{n} {k}" for k, n in counts.items() if n]
-    return VectorChart(
-        source=path,
-        obstacles=GeometryCollection(obstacles),
-        walls=GeometryCollection(walls),
-        coverage=coverage_geom,
-        extent=tuple(float(v) for v in coverage_geom.bounds),  # type: ignore[arg-type]
-        lines_enclose_land=False,
-        description=", ".join(desc),
-    )
+    return water, desc
+
+
+def _hazards(cell: _Cell, options: EncOptions) -> tuple[list[BaseGeometry], list[BaseGeometry], dict[str, int]]:
+    """Hazards, structures and land: polygons (points as disks), walls, and a count per layer."""
+    polys: list[BaseGeometry] = []
+    walls: list[BaseGeometry] = []
+    counts: dict[str, int] = {}
+    for name in HAZARD_LAYERS + (STRUCTURE_LAYERS if options.structures else ()) + ("LNDARE",):
+        lay = cell.layer(name)
+        if lay is None:
+            continue
+        counts[name] = 0
+        for g in cell.local(list(lay.geoms)):
+            for part in shapely.get_parts(g):
+                counts[name] += 1
+                kind = part.geom_type
+                if kind == "Point":
+                    polys.append(part.buffer(options.hazard_radius_m))
+                elif kind in ("LineString", "LinearRing"):
+                    walls.append(part)
+                elif kind == "Polygon":
+                    polys.append(part if part.is_valid else make_polygonal_valid(part))
+    return polys, walls, counts
 
 
 def _coverage(path: str, names: set[str], enc_crs: CRS, local_crs: CRS) -> BaseGeometry:

@@ -41,12 +41,14 @@ import re
 import unicodedata
 import uuid
 import xml.etree.ElementTree as ET
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TextIO
 
 import numpy as np
 from pyproj import Geod
+
+from usvplan.errors import ParameterError
 
 GPX_NS = "http://www.topografix.com/GPX/1/1"
 OPENCPN_NS = "http://www.opencpn.org"
@@ -128,12 +130,13 @@ def _lon_lat(lon: float, lat: float, what: str) -> tuple[str, str]:
     """The ``lon`` and ``lat`` attribute texts of a point, checked for range."""
     lon, lat = float(lon), float(lat)
     if not (math.isfinite(lon) and math.isfinite(lat)):
-        raise ValueError(f"{what}: coordinate ({lon}, {lat}) is not finite")
+        raise ParameterError(what, f"has the coordinate ({lon}, {lat}), which is not finite")
     lon_r, lat_r = round(lon, 7), round(lat, 7)
     if not (-180.0 <= lon_r <= 180.0 and -90.0 <= lat_r <= 90.0):
-        raise ValueError(
-            f"{what}: coordinate ({lon}, {lat}) is outside longitude [-180, 180] / "
-            "latitude [-90, 90] degrees; GPX points must be WGS 84 longitude/latitude"
+        raise ParameterError(
+            what,
+            f"has the coordinate ({lon}, {lat}), outside longitude [-180, 180] / "
+            "latitude [-90, 90] degrees; GPX points must be WGS 84 longitude/latitude",
         )
     if lon_r == 180.0:
         # The XSD excludes +180; -180 is the same meridian.
@@ -173,7 +176,7 @@ def route_parts(n: int, max_points: int) -> list[tuple[int, int]]:
     ``[(0, 250), (249, 499), (498, 600)]``.
     """
     if max_points < 2:
-        raise ValueError(f"max_route_points must be 2 or more to chain routes, not {max_points}")
+        raise ParameterError("max_route_points", f"must be 2 or more to chain routes, not {max_points}")
     parts: list[tuple[int, int]] = []
     start = 0
     while n > 0:
@@ -215,144 +218,12 @@ def _track_times(
     return [start + _dt.timedelta(seconds=round(float(s))) for s in elapsed_s]
 
 
-def _build(
-    *,
-    waypoints: Sequence[GpxWaypoint],
-    route: Sequence[tuple[float, float]],
-    route_name: str,
-    track: Sequence[tuple[float, float]],
-    track_name: str,
-    planned_speed_kn: float,
-    guid_seed: str,
-    max_route_points: int,
-    time: _dt.datetime | None,
-    creator: str,
-) -> tuple[str, list[str]]:
-    if not (math.isfinite(planned_speed_kn) and planned_speed_kn > 0):
-        raise ValueError(f"planned_speed_kn must be a finite speed above 0 knots, not {planned_speed_kn}")
-    parts = route_parts(len(route), max_route_points)
-    start: _dt.datetime | None = None
-    if time is not None:
-        if time.tzinfo is None or time.utcoffset() is None:
-            raise ValueError("time must be timezone-aware (a naive time is ambiguous); e.g. tzinfo=datetime.UTC")
-        # Whole seconds: plotters read them, and sub-second times add nothing at sea.
-        start = time.astimezone(_dt.UTC).replace(microsecond=0)
+@dataclass(frozen=True)
+class GpxPlan:
+    """What a plan's GPX document holds.
 
-    namespace = uuid.uuid5(_GUID_ROOT, guid_seed)
-
-    def guid(role: str, *index: int) -> str:
-        return str(uuid.uuid5(namespace, "/".join([role, *map(str, index)])))
-
-    root = ET.Element(
-        _g("gpx"), {**_ROOT_ATTRIBUTES, "creator": creator, "xsi:schemaLocation": GPX_SCHEMA_LOCATION}
-    )
-    metadata = ET.SubElement(root, _g("metadata"))
-    _text(metadata, _g("name"), route_name)
-    _text(
-        metadata,
-        _g("desc"),
-        f"{creator} search plan: route of {len(route)} points in {len(parts)} part(s), "
-        f"track of {len(track)} points, planned speed {planned_speed_kn:.2f} kn. Not for navigation.",
-    )
-    if start is not None:
-        _text(metadata, _g("time"), _utc_text(start))
-
-    for i, w in enumerate(waypoints):
-        wpt = _point(root, _g("wpt"), w.lon, w.lat, f"waypoint {w.name!r}")
-        # wptType order: name, cmt, desc, src, link, sym, type, ..., extensions.
-        _text(wpt, _g("name"), w.name)
-        if w.desc is not None:
-            _text(wpt, _g("desc"), w.desc)
-        if w.sym is not None:
-            _text(wpt, _g("sym"), w.sym)
-        ext = ET.SubElement(wpt, _g("extensions"))
-        _text(ext, _o("guid"), guid("wpt", i))
-
-    names = _part_names(route_name, len(parts))
-    width = max(3, len(str(len(route))))
-    for k, ((begin, stop), name) in enumerate(zip(parts, names), start=1):
-        rte = ET.SubElement(root, _g("rte"))
-        # rteType order: name, cmt, desc, src, link, number, type, extensions, rtept.
-        _text(rte, _g("name"), name)
-        _text(rte, _g("number"), str(k))
-        ext = ET.SubElement(rte, _g("extensions"))
-        _text(ext, _o("guid"), guid("rte", k))
-        _text(ext, _o("planned_speed"), f"{planned_speed_kn:.2f}")
-        for j in range(begin, stop):
-            lon, lat = route[j]
-            rtept = _point(rte, _g("rtept"), lon, lat, f"route point {j + 1}")
-            _text(rtept, _g("name"), f"{j + 1:0{width}d}")
-            pext = ET.SubElement(rtept, _g("extensions"))
-            _text(pext, _o("guid"), guid("rtept", k, j - begin))
-
-    if track:
-        trk = ET.SubElement(root, _g("trk"))
-        _text(trk, _g("name"), track_name)
-        ext = ET.SubElement(trk, _g("extensions"))
-        _text(ext, _o("guid"), guid("trk", 0))
-        seg = ET.SubElement(trk, _g("trkseg"))
-        # Checked before the distances, so a bad point is named, not a pyproj error.
-        points = [_lon_lat(lon, lat, f"track point {j + 1}") for j, (lon, lat) in enumerate(track)]
-        times = _track_times(track, start, planned_speed_kn) if start is not None else None
-        for j, (lon_t, lat_t) in enumerate(points):
-            trkpt = ET.SubElement(seg, _g("trkpt"), {"lat": lat_t, "lon": lon_t})
-            if times is not None:
-                _text(trkpt, _g("time"), _utc_text(times[j]))
-
-    ET.indent(root, space="  ")
-    body = ET.tostring(root, encoding="unicode")
-    return '<?xml version="1.0" encoding="UTF-8"?>\n' + body + "\n", names
-
-
-def gpx_text(
-    *,
-    waypoints: Sequence[GpxWaypoint],
-    route: Sequence[tuple[float, float]],
-    route_name: str,
-    track: Sequence[tuple[float, float]],
-    track_name: str,
-    planned_speed_kn: float,
-    guid_seed: str,
-    max_route_points: int = 250,
-    time: _dt.datetime | None = None,
-    creator: str = "usvplan",
-) -> str:
-    """The GPX 1.1 document of a plan, as text; see :func:`write_gpx`."""
-    text, _ = _build(
-        waypoints=waypoints,
-        route=route,
-        route_name=route_name,
-        track=track,
-        track_name=track_name,
-        planned_speed_kn=planned_speed_kn,
-        guid_seed=guid_seed,
-        max_route_points=max_route_points,
-        time=time,
-        creator=creator,
-    )
-    return text
-
-
-def write_gpx(
-    path_or_stream: str | os.PathLike[str] | TextIO,
-    *,
-    waypoints: Sequence[GpxWaypoint],
-    route: Sequence[tuple[float, float]],
-    route_name: str,
-    track: Sequence[tuple[float, float]],
-    track_name: str,
-    planned_speed_kn: float,
-    guid_seed: str,
-    max_route_points: int = 250,
-    time: _dt.datetime | None = None,
-    creator: str = "usvplan",
-) -> list[str]:
-    """Write a plan as a GPX 1.1 document.
-
-    Parameters
+    Attributes
     ----------
-    path_or_stream
-        A file path, written as UTF-8, or an open text stream.
     waypoints
         Marks, written as ``<wpt>`` in this order.
     route
@@ -380,6 +251,131 @@ def write_gpx(
     creator
         The ``creator`` attribute.
 
+    Raises
+    ------
+    ParameterError
+        ``max_route_points`` under 2, a speed that is not above 0, or a naive
+        ``time`` (coordinates that are not finite or outside longitude
+        [-180, 180] / latitude [-90, 90] degrees are refused when written).
+    """
+
+    waypoints: Sequence[GpxWaypoint]
+    route: Sequence[tuple[float, float]]
+    route_name: str
+    track: Sequence[tuple[float, float]]
+    track_name: str
+    planned_speed_kn: float
+    guid_seed: str
+    max_route_points: int = 250
+    time: _dt.datetime | None = None
+    creator: str = "usvplan"
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.planned_speed_kn) and self.planned_speed_kn > 0):
+            raise ParameterError("planned_speed_kn", f"must be a finite speed above 0 knots, not {self.planned_speed_kn}")
+        route_parts(len(self.route), self.max_route_points)
+        if self.time is not None and (self.time.tzinfo is None or self.time.utcoffset() is None):
+            raise ParameterError("time", "must be timezone-aware (a naive time is ambiguous); e.g. tzinfo=datetime.UTC")
+
+    @property
+    def start(self) -> _dt.datetime | None:
+        """The start time in whole seconds UTC: plotters read them, and sub-second times add nothing at sea."""
+        return None if self.time is None else self.time.astimezone(_dt.UTC).replace(microsecond=0)
+
+
+def _build(plan: GpxPlan) -> tuple[str, list[str]]:
+    parts = route_parts(len(plan.route), plan.max_route_points)
+    namespace = uuid.uuid5(_GUID_ROOT, plan.guid_seed)
+
+    def guid(role: str, *index: int) -> str:
+        return str(uuid.uuid5(namespace, "/".join([role, *map(str, index)])))
+
+    root = ET.Element(
+        _g("gpx"), {**_ROOT_ATTRIBUTES, "creator": plan.creator, "xsi:schemaLocation": GPX_SCHEMA_LOCATION}
+    )
+    metadata = ET.SubElement(root, _g("metadata"))
+    _text(metadata, _g("name"), plan.route_name)
+    _text(
+        metadata,
+        _g("desc"),
+        f"{plan.creator} search plan: route of {len(plan.route)} points in {len(parts)} part(s), "
+        f"track of {len(plan.track)} points, planned speed {plan.planned_speed_kn:.2f} kn. Not for navigation.",
+    )
+    if plan.start is not None:
+        _text(metadata, _g("time"), _utc_text(plan.start))
+    _waypoints(root, plan.waypoints, guid)
+    names = _part_names(plan.route_name, len(parts))
+    _routes(root, plan, parts, names, guid)
+    if plan.track:
+        _track(root, plan, guid)
+    ET.indent(root, space="  ")
+    body = ET.tostring(root, encoding="unicode")
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + body + "\n", names
+
+
+def _waypoints(root: ET.Element, waypoints: Sequence[GpxWaypoint], guid: Callable[..., str]) -> None:
+    for i, w in enumerate(waypoints):
+        wpt = _point(root, _g("wpt"), w.lon, w.lat, f"waypoint {w.name!r}")
+        # wptType order: name, cmt, desc, src, link, sym, type, ..., extensions.
+        _text(wpt, _g("name"), w.name)
+        if w.desc is not None:
+            _text(wpt, _g("desc"), w.desc)
+        if w.sym is not None:
+            _text(wpt, _g("sym"), w.sym)
+        ext = ET.SubElement(wpt, _g("extensions"))
+        _text(ext, _o("guid"), guid("wpt", i))
+
+
+def _routes(root: ET.Element, plan: GpxPlan, parts: list[tuple[int, int]], names: list[str], guid: Callable[..., str]) -> None:
+    route = plan.route
+    width = max(3, len(str(len(route))))
+    for k, ((begin, stop), name) in enumerate(zip(parts, names), start=1):
+        rte = ET.SubElement(root, _g("rte"))
+        # rteType order: name, cmt, desc, src, link, number, type, extensions, rtept.
+        _text(rte, _g("name"), name)
+        _text(rte, _g("number"), str(k))
+        ext = ET.SubElement(rte, _g("extensions"))
+        _text(ext, _o("guid"), guid("rte", k))
+        _text(ext, _o("planned_speed"), f"{plan.planned_speed_kn:.2f}")
+        for j in range(begin, stop):
+            lon, lat = route[j]
+            rtept = _point(rte, _g("rtept"), lon, lat, f"route point {j + 1}")
+            _text(rtept, _g("name"), f"{j + 1:0{width}d}")
+            pext = ET.SubElement(rtept, _g("extensions"))
+            _text(pext, _o("guid"), guid("rtept", k, j - begin))
+
+
+def _track(root: ET.Element, plan: GpxPlan, guid: Callable[..., str]) -> None:
+    trk = ET.SubElement(root, _g("trk"))
+    _text(trk, _g("name"), plan.track_name)
+    ext = ET.SubElement(trk, _g("extensions"))
+    _text(ext, _o("guid"), guid("trk", 0))
+    seg = ET.SubElement(trk, _g("trkseg"))
+    # Checked before the distances, so a bad point is named, not a pyproj error.
+    points = [_lon_lat(lon, lat, f"track point {j + 1}") for j, (lon, lat) in enumerate(plan.track)]
+    start = plan.start
+    times = _track_times(plan.track, start, plan.planned_speed_kn) if start is not None else None
+    for j, (lon_t, lat_t) in enumerate(points):
+        trkpt = ET.SubElement(seg, _g("trkpt"), {"lat": lat_t, "lon": lon_t})
+        if times is not None:
+            _text(trkpt, _g("time"), _utc_text(times[j]))
+
+
+def gpx_text(plan: GpxPlan) -> str:
+    """The GPX 1.1 document of a plan, as text; see :func:`write_gpx`."""
+    return _build(plan)[0]
+
+
+def write_gpx(path_or_stream: str | os.PathLike[str] | TextIO, plan: GpxPlan) -> list[str]:
+    """Write a plan as a GPX 1.1 document.
+
+    Parameters
+    ----------
+    path_or_stream
+        A file path, written as UTF-8, or an open text stream.
+    plan
+        What to write.
+
     Returns
     -------
     list of str
@@ -387,23 +383,11 @@ def write_gpx(
 
     Raises
     ------
-    ValueError
-        ``max_route_points`` under 2, a speed that is not above 0, a naive
-        ``time``, or a coordinate that is not finite or outside longitude
-        [-180, 180] / latitude [-90, 90] degrees.
+    ParameterError
+        A coordinate that is not finite or outside longitude [-180, 180] /
+        latitude [-90, 90] degrees.
     """
-    text, names = _build(
-        waypoints=waypoints,
-        route=route,
-        route_name=route_name,
-        track=track,
-        track_name=track_name,
-        planned_speed_kn=planned_speed_kn,
-        guid_seed=guid_seed,
-        max_route_points=max_route_points,
-        time=time,
-        creator=creator,
-    )
+    text, names = _build(plan)
     if isinstance(path_or_stream, (str, os.PathLike)):
         # Bytes, so line ends are "\n" on every platform: same input, same file.
         with open(path_or_stream, "wb") as f:

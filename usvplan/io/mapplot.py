@@ -14,7 +14,10 @@ import math
 import os
 
 import numpy as np
+import numpy.typing as npt
 import shapely
+from matplotlib.artist import Artist
+from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
@@ -44,30 +47,12 @@ def _nice_length(span_m: float) -> float:
 def write_map(path: str | os.PathLike[str], mission: Mission, title: str) -> None:
     """Draw the mission's map as a PNG."""
     m = mission
-    w = m.world
-    spec = w.spec
-    cls = np.full(spec.shape, _OUTSIDE, dtype=np.uint8)
-    cls[w.free] = _CUT_OFF
-    cls[w.sea] = _OUTSIDE
-    cls[m.coverage.covered] = _SEARCHED
-    cls[m.coverage.missed] = _MISSED
-    cls[~w.free & ~w.nodata] = _LAND
-    cls[w.nodata] = _NODATA
-    step = max(1, int(math.ceil(max(spec.shape) / _MAX_IMAGE)))
-    if step > 1:
-        # Keep missed cells visible after the reduction.
-        missed = m.coverage.missed
-        small = cls[::step, ::step].copy()
-        rows, cols = np.nonzero(missed)
-        small[rows // step, cols // step] = _MISSED
-        cls = small
-    west, south, east, north = spec.bounds
-
+    west, south, east, north = m.world.spec.bounds
     fig = Figure(figsize=(WIDTH_PX / DPI, HEIGHT_PX / DPI), dpi=DPI)
     FigureCanvasAgg(fig)
     ax = fig.add_axes((0.04, 0.05, 0.78, 0.88))
     ax.imshow(
-        cls,
+        _classes(m),
         extent=(west, east, south, north),
         origin="upper",
         cmap=ListedColormap(_COLOURS),
@@ -75,7 +60,41 @@ def write_map(path: str | os.PathLike[str], mission: Mission, title: str) -> Non
         vmax=len(_COLOURS) - 1,
         interpolation="nearest",
     )
-    for poly in shapely.get_parts(w.area):
+    _plan(ax, m)
+    ax.set_xlim(west, east)
+    ax.set_ylim(south, north)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.set_title(title, fontsize=13)
+    _scale_bar(ax, m.world.spec.bounds)
+    _north_arrow(ax, m.world.spec.bounds, m.params.sweep.grid_north_deg)
+    fig.legend(handles=_legend(), loc="center right", fontsize=11, frameon=False)
+    fig.savefig(os.fspath(path), format="png", dpi=DPI)
+
+
+def _classes(m: Mission) -> npt.NDArray[np.uint8]:
+    """The map's class of every cell, reduced to at most 1600 pixels a side with missed cells kept visible."""
+    w = m.world
+    cls = np.full(w.spec.shape, _OUTSIDE, dtype=np.uint8)
+    cls[w.free] = _CUT_OFF
+    cls[w.sea] = _OUTSIDE
+    cls[m.coverage.covered] = _SEARCHED
+    cls[m.coverage.missed] = _MISSED
+    cls[~w.free & ~w.nodata] = _LAND
+    cls[w.nodata] = _NODATA
+    step = max(1, int(math.ceil(max(w.spec.shape) / _MAX_IMAGE)))
+    if step > 1:
+        small = cls[::step, ::step].copy()
+        rows, cols = np.nonzero(m.coverage.missed)
+        small[rows // step, cols // step] = _MISSED
+        cls = small
+    return cls
+
+
+def _plan(ax: Axes, m: Mission) -> None:
+    """The area, the lanes, the route, the obstacles met, the CSP and the end."""
+    for poly in shapely.get_parts(m.world.area):
         x, y = poly.exterior.xy
         ax.plot(x, y, color="black", lw=1.5)
     for lane in m.plan.lanes:
@@ -88,14 +107,11 @@ def write_map(path: str | os.PathLike[str], mission: Mission, title: str) -> Non
     if m.plan.csp is not None:
         ax.plot(*m.plan.csp, "^", color="#2ca02c", ms=11, mec="black")
     ax.plot(m.route[-1, 0], m.route[-1, 1], "s", color="#d62728", ms=9, mec="black")
-    ax.set_xlim(west, east)
-    ax.set_ylim(south, north)
-    ax.set_aspect("equal")
-    ax.set_xticks([])
-    ax.set_yticks([])
-    ax.set_title(title, fontsize=13)
 
-    # Scale bar, lower left.
+
+def _scale_bar(ax: Axes, bounds: tuple[float, float, float, float]) -> None:
+    """A scale bar, lower left."""
+    west, south, east, north = bounds
     span = east - west
     bar = _nice_length(span)
     x0 = west + 0.04 * span
@@ -104,8 +120,12 @@ def write_map(path: str | os.PathLike[str], mission: Mission, title: str) -> Non
     ax.text(x0 + bar / 2, y0 + 0.015 * (north - south), f"{bar / 1000:g} km" if bar >= 1000 else f"{bar:g} m",
             ha="center", va="bottom", fontsize=11)
 
-    # North arrow, upper right: true north on the grid.
-    gn = math.radians(m.params.sweep.grid_north_deg)
+
+def _north_arrow(ax: Axes, bounds: tuple[float, float, float, float], grid_north_deg: float) -> None:
+    """A north arrow, upper right: true north on the grid."""
+    west, south, east, north = bounds
+    span = east - west
+    gn = math.radians(grid_north_deg)
     length = 0.07 * min(span, north - south)
     cx, cy = east - 0.07 * span, north - 0.12 * (north - south)
     dx, dy = length * math.sin(gn), length * math.cos(gn)
@@ -113,7 +133,9 @@ def write_map(path: str | os.PathLike[str], mission: Mission, title: str) -> Non
                             head_length=length * 0.3, length_includes_head=True, color="black"))
     ax.text(cx + dx / 2 * 1.25, cy + dy / 2 * 1.25, "N", ha="center", va="center", fontsize=13, fontweight="bold")
 
-    handles = [
+
+def _legend() -> list[Artist]:
+    return [
         Patch(color=_COLOURS[_LAND], label="land, obstacles"),
         Patch(color=_COLOURS[_SEARCHED], label="water searched"),
         Patch(color=_COLOURS[_MISSED], label="water missed"),
@@ -127,5 +149,3 @@ def write_map(path: str | os.PathLike[str], mission: Mission, title: str) -> Non
         Line2D([], [], marker="^", color="#2ca02c", mec="black", lw=0, ms=10, label="commence search point"),
         Line2D([], [], marker="s", color="#d62728", mec="black", lw=0, ms=8, label="end"),
     ]
-    fig.legend(handles=handles, loc="center right", fontsize=11, frameon=False)
-    fig.savefig(os.fspath(path), format="png", dpi=DPI)

@@ -35,7 +35,7 @@ from usvplan.io.report_md import write_report_md
 from usvplan.errors import ParameterError
 from usvplan.crs import WGS84, crs_label, to_crs, transformer
 from usvplan.io.geojson import STYLE, dumps, feature_collection
-from usvplan.io.gpx import GpxWaypoint, write_gpx
+from usvplan.io.gpx import GpxPlan, GpxWaypoint, write_gpx
 from usvplan.mission import Mission
 from usvplan.report import Report, RunInfo, build_report, rounded
 
@@ -142,27 +142,19 @@ def write_mission_geojson(target: str | os.PathLike[str] | TextIO, mission: Miss
         target.write(text)
 
 
-def write_mission_gpx(
-    path: str | os.PathLike[str],
-    mission: Mission,
-    info: RunInfo,
-    *,
-    max_route_points: int = 250,
-    time: _dt.datetime | None = None,
-) -> list[str]:
+def write_mission_gpx(path: str | os.PathLike[str], mission: Mission, info: RunInfo, options: GpxOptions) -> list[str]:
     """Write the route (split for chartplotters), the CSP and end marks and the track as GPX 1.1."""
     m = mission
     crs = info.crs
-    route = [tuple(p) for p in _lonlat(m.gpx_route, crs).tolist()]
-    track = [tuple(p) for p in _lonlat(m.track, crs).tolist()]
+    route = [(float(p[0]), float(p[1])) for p in _lonlat(m.gpx_route, crs)]
+    track = [(float(p[0]), float(p[1])) for p in _lonlat(m.track, crs)]
     wpts = []
     if m.plan.csp is not None:
         csp = _lonlat([m.plan.csp], crs)[0]
         wpts.append(GpxWaypoint("CSP", float(csp[0]), float(csp[1]), sym="Flag, Green", desc="commence search point"))
     if len(route):
         wpts.append(GpxWaypoint("END", route[-1][0], route[-1][1], sym="Flag, Red", desc="end of search"))
-    return write_gpx(
-        path,
+    plan = GpxPlan(
         waypoints=wpts,
         route=route,
         route_name="USV SRCH",
@@ -170,10 +162,11 @@ def write_mission_gpx(
         track_name="USV SIM TRACK",
         planned_speed_kn=m.params.vehicle.speed_kn,
         guid_seed=guid_seed(m, info),
-        max_route_points=max_route_points,
-        time=time,
+        max_route_points=options.max_route_points,
+        time=options.time,
         creator=f"usvplan {__version__}",
     )
+    return write_gpx(path, plan)
 
 
 def write_report(path: str | os.PathLike[str], report: Report) -> None:
@@ -248,9 +241,7 @@ def write_plan(
     with outputs.transaction():
         route_names: list[str] = []
         if "route.gpx" in targets:
-            route_names = write_mission_gpx(
-                outputs.stage(targets["route.gpx"]), mission, info, max_route_points=gpx.max_route_points, time=gpx.time
-            )
+            route_names = write_mission_gpx(outputs.stage(targets["route.gpx"]), mission, info, gpx)
         for key in ("route.geojson", "-o"):
             if key in targets:
                 write_mission_geojson(outputs.stage(targets[key]), mission, crs)

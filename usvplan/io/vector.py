@@ -271,23 +271,9 @@ def read_vector_chart(
     point_radius_m
         Radius of point obstacles, metres.
     """
-    available = list_vector_layers(path)
-    if layers:
-        names = [n for n, _ in available]
-        missing = [lay for lay in layers if lay not in names]
-        if missing:
-            raise FileInputError(path, f"has no layer {missing[0]!r} (layers: {', '.join(names)})")
-        chosen = list(layers)
-    else:
-        chosen = [n for n, t in available if t is not None]
-        if not chosen:
-            raise FileInputError(path, "has no layer with geometry")
-    obstacles: list[BaseGeometry] = []
-    walls: list[BaseGeometry] = []
+    shapes = _Shapes(point_radius_m)
     extent_parts: list[BaseGeometry] = []
-    n_poly = n_ring = n_line = n_point = 0
-    clip = box(*window)
-    for name in chosen:
+    for name in _chosen_layers(path, layers):
         bounds = layer_bounds(path, name)
         if bounds is None:
             continue
@@ -300,40 +286,68 @@ def read_vector_chart(
         valid = [g if g.is_valid else make_polygonal_valid(g) if "Polygon" in g.geom_type else g
                  for g in lay.geoms if g is not None and not g.is_empty]
         land_beyond, walls_beyond = beyond_clip_edges(valid, bounds, src_window)
-        obstacles.extend(to_crs_many(land_beyond, info_crs, local_crs))
-        walls.extend(to_crs_many(walls_beyond, info_crs, local_crs))
+        shapes.obstacles.extend(to_crs_many(land_beyond, info_crs, local_crs))
+        shapes.walls.extend(to_crs_many(walls_beyond, info_crs, local_crs))
         for part in shapely.get_parts(shapely.get_parts(to_crs_many(valid, info_crs, local_crs))):
-            kind = part.geom_type
-            if kind == "Polygon":
-                n_poly += 1
-                obstacles.append(part)
-            elif kind in ("LineString", "LinearRing"):
-                coords = np.asarray(part.coords)
-                if len(coords) >= 4 and np.allclose(coords[0], coords[-1]):
-                    n_ring += 1
-                    obstacles.append(make_polygonal_valid(Polygon(coords)))
-                else:
-                    n_line += 1
-                    walls.append(part)
-            elif kind == "Point":
-                n_point += 1
-                obstacles.append(part.buffer(point_radius_m))
-    obstacles_geom = _clipped_collection(obstacles, clip)
-    walls_geom = _clipped_collection(walls, clip)
+            shapes.add(part)
+    clip = box(*window)
     extent = shapely.union_all(extent_parts).bounds if extent_parts else None
-    desc = []
-    for count, what in ((n_poly, "polygon"), (n_ring, "closed coastline"), (n_line, "open coastline line"), (n_point, "point")):
-        if count:
-            desc.append(f"{count} {what}{'s' if count != 1 else ''}")
     return VectorChart(
         source=path,
-        obstacles=obstacles_geom,
-        walls=walls_geom,
+        obstacles=_clipped_collection(shapes.obstacles, clip),
+        walls=_clipped_collection(shapes.walls, clip),
         coverage=None,
         extent=None if extent is None else tuple(float(v) for v in extent),  # type: ignore[arg-type]
-        lines_enclose_land=n_line > 0,
-        description=", ".join(desc) if desc else "no features near the search area",
+        lines_enclose_land=shapes.counts["open coastline line"] > 0,
+        description=shapes.description(),
     )
+
+
+def _chosen_layers(path: str, layers: Sequence[str]) -> list[str]:
+    """The layers to read: those asked for (each must exist), else every layer with geometry."""
+    available = list_vector_layers(path)
+    if layers:
+        names = [n for n, _ in available]
+        missing = [lay for lay in layers if lay not in names]
+        if missing:
+            raise FileInputError(path, f"has no layer {missing[0]!r} (layers: {', '.join(names)})")
+        return list(layers)
+    chosen = [n for n, t in available if t is not None]
+    if not chosen:
+        raise FileInputError(path, "has no layer with geometry")
+    return chosen
+
+
+class _Shapes:
+    """A vector chart's parts sorted into obstacles and walls, counted by kind."""
+
+    def __init__(self, point_radius_m: float) -> None:
+        self.point_radius_m = point_radius_m
+        self.obstacles: list[BaseGeometry] = []
+        self.walls: list[BaseGeometry] = []
+        self.counts = {"polygon": 0, "closed coastline": 0, "open coastline line": 0, "point": 0}
+
+    def add(self, part: BaseGeometry) -> None:
+        """Polygons are land, closed lines island coastlines, open lines walls, points disks."""
+        kind = part.geom_type
+        if kind == "Polygon":
+            self.counts["polygon"] += 1
+            self.obstacles.append(part)
+        elif kind in ("LineString", "LinearRing"):
+            coords = np.asarray(part.coords)
+            if len(coords) >= 4 and np.allclose(coords[0], coords[-1]):
+                self.counts["closed coastline"] += 1
+                self.obstacles.append(make_polygonal_valid(Polygon(coords)))
+            else:
+                self.counts["open coastline line"] += 1
+                self.walls.append(part)
+        elif kind == "Point":
+            self.counts["point"] += 1
+            self.obstacles.append(part.buffer(self.point_radius_m))
+
+    def description(self) -> str:
+        desc = [f"{n} {what}{'s' if n != 1 else ''}" for what, n in self.counts.items() if n]
+        return ", ".join(desc) if desc else "no features near the search area"
 
 
 def beyond_clip_edges(
@@ -362,64 +376,91 @@ def beyond_clip_edges(
     land, walls
         Extra polygons and lines, in the layer's CRS.
     """
-    minx, miny, maxx, maxy = bounds
-    wminx, wminy, wmaxx, wmaxy = window
-    scale = max(abs(minx), abs(miny), abs(maxx), abs(maxy), 1.0)
-    tol = 1e-9 * scale
-    sides = {
-        "W": (LineString([(minx, miny), (minx, maxy)]), wminx < minx - tol),
-        "E": (LineString([(maxx, miny), (maxx, maxy)]), wmaxx > maxx + tol),
-        "S": (LineString([(minx, miny), (maxx, miny)]), wminy < miny - tol),
-        "N": (LineString([(minx, maxy), (maxx, maxy)]), wmaxy > maxy + tol),
-    }
+    edges = _ClipEdges(bounds, window)
     land: list[BaseGeometry] = []
     walls: list[BaseGeometry] = []
     for g in geoms:
         for part in shapely.get_parts(g):
             if part.geom_type == "Polygon":
-                touched = set()
-                for key, (side, open_) in sides.items():
-                    if not open_:
-                        continue
-                    inter = part.boundary.intersection(side)
-                    for seg in shapely.get_parts(inter):
-                        if seg.geom_type != "LineString" or seg.length <= tol:
-                            continue
-                        touched.add(key)
-                        (x0, y0), (x1, y1) = seg.coords[0], seg.coords[-1]
-                        lo_y, hi_y = sorted((y0, y1))
-                        lo_x, hi_x = sorted((x0, x1))
-                        land.append(
-                            {
-                                "W": box(wminx, lo_y, minx, hi_y),
-                                "E": box(maxx, lo_y, wmaxx, hi_y),
-                                "S": box(lo_x, wminy, hi_x, miny),
-                                "N": box(lo_x, maxy, hi_x, wmaxy),
-                            }[key]
-                        )
-                corners = {
-                    ("W", "S"): (box(wminx, wminy, minx, miny), (minx, miny)),
-                    ("W", "N"): (box(wminx, maxy, minx, wmaxy), (minx, maxy)),
-                    ("E", "S"): (box(maxx, wminy, wmaxx, miny), (maxx, miny)),
-                    ("E", "N"): (box(maxx, maxy, wmaxx, wmaxy), (maxx, maxy)),
-                }
-                for (a, b), (corner_box, pt) in corners.items():
-                    if a in touched and b in touched and part.buffer(tol * 10).contains(shapely.Point(pt)):
-                        land.append(corner_box)
+                land += edges.land_beyond(part)
             elif part.geom_type == "LineString":
-                coords = np.asarray(part.coords)
-                if len(coords) >= 4 and np.allclose(coords[0], coords[-1]):
-                    continue
-                for x, y in (coords[0], coords[-1]):
-                    if abs(x - minx) <= tol and sides["W"][1]:
-                        walls.append(LineString([(x, y), (wminx, y)]))
-                    elif abs(x - maxx) <= tol and sides["E"][1]:
-                        walls.append(LineString([(x, y), (wmaxx, y)]))
-                    elif abs(y - miny) <= tol and sides["S"][1]:
-                        walls.append(LineString([(x, y), (x, wminy)]))
-                    elif abs(y - maxy) <= tol and sides["N"][1]:
-                        walls.append(LineString([(x, y), (x, wmaxy)]))
+                walls += edges.walls_beyond(part)
     return land, walls
+
+
+class _ClipEdges:
+    """The sides of a clipped chart's data box that the window reaches past, and what to carry over them."""
+
+    def __init__(self, bounds: BBox, window: BBox) -> None:
+        self.bounds, self.window = bounds, window
+        minx, miny, maxx, maxy = bounds
+        wminx, wminy, wmaxx, wmaxy = window
+        self.tol = 1e-9 * max(abs(minx), abs(miny), abs(maxx), abs(maxy), 1.0)
+        tol = self.tol
+        self.sides = {
+            "W": (LineString([(minx, miny), (minx, maxy)]), wminx < minx - tol),
+            "E": (LineString([(maxx, miny), (maxx, maxy)]), wmaxx > maxx + tol),
+            "S": (LineString([(minx, miny), (maxx, miny)]), wminy < miny - tol),
+            "N": (LineString([(minx, maxy), (maxx, maxy)]), wmaxy > maxy + tol),
+        }
+
+    def _strip(self, key: str, seg: BaseGeometry) -> BaseGeometry:
+        """The box from a stretch of side ``key`` out to the window."""
+        minx, miny, maxx, maxy = self.bounds
+        wminx, wminy, wmaxx, wmaxy = self.window
+        (x0, y0), (x1, y1) = seg.coords[0], seg.coords[-1]
+        lo_y, hi_y = sorted((y0, y1))
+        lo_x, hi_x = sorted((x0, x1))
+        return {
+            "W": box(wminx, lo_y, minx, hi_y),
+            "E": box(maxx, lo_y, wmaxx, hi_y),
+            "S": box(lo_x, wminy, hi_x, miny),
+            "N": box(lo_x, maxy, hi_x, wmaxy),
+        }[key]
+
+    def land_beyond(self, part: BaseGeometry) -> list[BaseGeometry]:
+        """Boxes carrying a polygon's stretches along open sides, and the corners between two of them, out to the window."""
+        out: list[BaseGeometry] = []
+        touched = set()
+        for key, (side, open_) in self.sides.items():
+            if not open_:
+                continue
+            for seg in shapely.get_parts(part.boundary.intersection(side)):
+                if seg.geom_type == "LineString" and seg.length > self.tol:
+                    touched.add(key)
+                    out.append(self._strip(key, seg))
+        minx, miny, maxx, maxy = self.bounds
+        wminx, wminy, wmaxx, wmaxy = self.window
+        corners = {
+            ("W", "S"): (box(wminx, wminy, minx, miny), (minx, miny)),
+            ("W", "N"): (box(wminx, maxy, minx, wmaxy), (minx, maxy)),
+            ("E", "S"): (box(maxx, wminy, wmaxx, miny), (maxx, miny)),
+            ("E", "N"): (box(maxx, maxy, wmaxx, wmaxy), (maxx, maxy)),
+        }
+        for (a, b), (corner_box, pt) in corners.items():
+            if a in touched and b in touched and part.buffer(self.tol * 10).contains(shapely.Point(pt)):
+                out.append(corner_box)
+        return out
+
+    def walls_beyond(self, part: BaseGeometry) -> list[BaseGeometry]:
+        """Straight extensions, out to the window, of an open line's ends lying on open sides."""
+        coords = np.asarray(part.coords)
+        if len(coords) >= 4 and np.allclose(coords[0], coords[-1]):
+            return []
+        minx, miny, maxx, maxy = self.bounds
+        wminx, wminy, wmaxx, wmaxy = self.window
+        tol, sides = self.tol, self.sides
+        out: list[BaseGeometry] = []
+        for x, y in (coords[0], coords[-1]):
+            if abs(x - minx) <= tol and sides["W"][1]:
+                out.append(LineString([(x, y), (wminx, y)]))
+            elif abs(x - maxx) <= tol and sides["E"][1]:
+                out.append(LineString([(x, y), (wmaxx, y)]))
+            elif abs(y - miny) <= tol and sides["S"][1]:
+                out.append(LineString([(x, y), (x, wminy)]))
+            elif abs(y - maxy) <= tol and sides["N"][1]:
+                out.append(LineString([(x, y), (x, wmaxy)]))
+        return out
 
 
 def read_layer_crs(path: str, layer: str | int | None) -> CRS | None:

@@ -96,6 +96,47 @@ class _Piece:
         return (s * nx + t * ux, s * ny + t * uy)
 
 
+@dataclass(frozen=True)
+class _Frame:
+    """The pattern's frame: lanes along ``u`` (grid bearing ``base_bearing`` in [0, 180)), offsets along ``n`` from ``s_min``."""
+
+    base_bearing: float
+    u: XY
+    n: XY
+    s_min: float
+    t_lo: float
+    t_hi: float
+    offsets: tuple[float, ...]
+
+    def point(self, s: float, t: float) -> XY:
+        """The point at offset ``s`` across and ``t`` along, metres."""
+        return (s * self.n[0] + t * self.u[0], s * self.n[1] + t * self.u[1])
+
+
+def _frame(area: BaseGeometry, params: SweepParams) -> _Frame:
+    if params.angle_deg is None:
+        grid_bearing = min_width_bearing(area, params.spacing_m)
+    else:
+        grid_bearing = (params.angle_deg + params.grid_north_deg) % 360.0
+    # Lanes are undirected until ordered: fold the direction into [0, 180).
+    base_bearing = grid_bearing % 180.0
+    ux, uy = unit(base_bearing)
+    nx, ny = uy, -ux  # to the right of u
+    hull = np.asarray(area.convex_hull.exterior.coords)
+    across = hull[:, 0] * nx + hull[:, 1] * ny
+    along = hull[:, 0] * ux + hull[:, 1] * uy
+    s_min, s_max = float(across.min()), float(across.max())
+    return _Frame(
+        base_bearing=base_bearing,
+        u=(ux, uy),
+        n=(nx, ny),
+        s_min=s_min,
+        t_lo=float(along.min()) - 1.0,
+        t_hi=float(along.max()) + 1.0,
+        offsets=tuple(lane_offsets(s_max - s_min, params.spacing_m)),
+    )
+
+
 def parallel_track(area: BaseGeometry, world: GridWorld, params: SweepParams) -> SweepPlan:
     """Lay a parallel track search over ``area`` on the grid world.
 
@@ -112,96 +153,41 @@ def parallel_track(area: BaseGeometry, world: GridWorld, params: SweepParams) ->
     -----
     Each lane line is clipped to the area and cut into stretches of
     navigable water. Where a charted obstacle lies across the line between
-    two stretches, the follower of :mod:`usvplan.avoid` is run on the chart
-    to price going round it: when that costs at most ``bridge_factor`` times
-    the crossing plus two spacings (an island, a headland) the stretches stay
-    one lane, and the vehicle will meet the obstacle and go round it; else
-    (a peninsula with a long coast) the lane is split there. The lanes are
-    then ordered boustrophedon region by region: from each lane to the
-    nearest unsailed lane on the next line that overlaps it, and when a
-    region is done, to the nearest unsailed lane anywhere.
+    two stretches, the follower of :mod:`usvplan.grid.follow` is run on the
+    chart to price going round it: when that costs at most ``bridge_factor``
+    times the crossing plus two spacings (an island, a headland) the
+    stretches stay one lane, and the vehicle will meet the obstacle and go
+    round it; else (a peninsula with a long coast) the lane is split there.
+    The lanes are then ordered boustrophedon region by region: from each
+    lane to the nearest unsailed lane on the next line that overlaps it,
+    and when a region is done, to the nearest unsailed lane anywhere.
     """
-    if params.angle_deg is None:
-        grid_bearing = min_width_bearing(area, params.spacing_m)
-    else:
-        grid_bearing = (params.angle_deg + params.grid_north_deg) % 360.0
-    # Lanes are undirected until ordered: fold the direction into [0, 180).
-    base_bearing = grid_bearing % 180.0
-    ux, uy = unit(base_bearing)
-    nx, ny = uy, -ux  # to the right of u
-    hull = np.asarray(area.convex_hull.exterior.coords)
-    across = hull[:, 0] * nx + hull[:, 1] * ny
-    along = hull[:, 0] * ux + hull[:, 1] * uy
-    s_min, s_max = float(across.min()), float(across.max())
-    t_lo, t_hi = float(along.min()) - 1.0, float(along.max()) + 1.0
-    offsets = lane_offsets(s_max - s_min, params.spacing_m)
+    frame = _frame(area, params)
     nav_grid = FollowGrid(world.spec, world.navigable, edge_band_m=world.safety_m)
-
-    pieces: list[_Piece] = []
-    skipped: list[tuple[int, float, XY, XY, str]] = []
-    bridged = split = 0
-    spec = world.spec
-    axis_aligned = abs(((base_bearing + 45.0) % 90.0) - 45.0) < 1e-9
-    for line_no, off in enumerate(offsets, start=1):
-        s = s_min + off
-        if axis_aligned:
-            s = _off_grid_line(s, nx, ny, spec)
-            off = s - s_min
-        line = LineString([(s * nx + t_lo * ux, s * ny + t_lo * uy), (s * nx + t_hi * ux, s * ny + t_hi * uy)])
-        coords = shapely.get_coordinates(line.intersection(area))
-        if len(coords) < 2:
-            continue
-        t = coords[:, 0] * ux + coords[:, 1] * uy
-        ta, tb = float(t.min()), float(t.max())
-        a = (s * nx + ta * ux, s * ny + ta * uy)
-        b = (s * nx + tb * ux, s * ny + tb * uy)
-        runs, reason = _runs(world, a, b, ta, tb)
-        if not runs:
-            skipped.append((line_no, off, a, b, reason or "no navigable water"))
-            continue
-        merged = [runs[0]]
-        for r in runs[1:]:
-            prev = merged[-1]
-            p_end = (s * nx + prev[1] * ux, s * ny + prev[1] * uy)
-            q_start = (s * nx + r[0] * ux, s * ny + r[0] * uy)
-            if _worth_going_round(nav_grid, p_end, q_start, params):
-                merged[-1] = (prev[0], r[1])
-                bridged += 1
-            else:
-                merged.append(r)
-                split += 1
-        kept = [(t0, t1) for t0, t1 in merged if t1 - t0 >= world.spec.resolution]
-        if not kept:
-            skipped.append((line_no, off, a, b, "shorter than a cell in navigable water"))
-        for t0, t1 in kept:
-            pieces.append(_Piece(line_no, off, t0, t1, (a, b)))
-    if not pieces:
-        if not skipped:
+    cut = _cut_lanes(area, world, params, frame, nav_grid)
+    if not cut.pieces:
+        if not cut.skipped:
             raise PlanningError("no lane of the pattern meets the search area")
-        raise PlanningError(f"no lane of the pattern has navigable water (lane 1: {skipped[0][4]})")
-
-    order = _order(pieces, params.start, ux, uy, nx, ny, s_min, lambda p, q: _linked(nav_grid, p, q, params))
+        raise PlanningError(f"no lane of the pattern has navigable water (lane 1: {cut.skipped[0][4]})")
+    f = frame
+    order = _order(cut.pieces, params.start, f.u[0], f.u[1], f.n[0], f.n[1], f.s_min, lambda p, q: _linked(nav_grid, p, q, params))
     lanes: list[Lane] = []
     legs: list[Leg] = []
-    previous_end: XY | None = None
     for number, (k, forward) in enumerate(order, start=1):
-        pc = pieces[k]
-        s = s_min + pc.offset
-        start = pc.point(pc.t0 if forward else pc.t1, ux, uy, nx, ny, s)
-        end = pc.point(pc.t1 if forward else pc.t0, ux, uy, nx, ny, s)
+        pc = cut.pieces[k]
+        s = f.s_min + pc.offset
+        start, end = f.point(s, pc.t0 if forward else pc.t1), f.point(s, pc.t1 if forward else pc.t0)
         ca, cb = pc.clipped if forward else pc.clipped[::-1]
         lanes.append(Lane(number=number, line=pc.line, offset_m=pc.offset, start=start, end=end, clipped_start=ca, clipped_end=cb))
-        if previous_end is not None:
-            legs.append(Leg(kind="transit", start=previous_end, end=start))
+        if legs:
+            legs.append(Leg(kind="transit", start=legs[-1].end, end=start))
         legs.append(Leg(kind="lane", start=start, end=end, lane=number))
-        previous_end = end
-    for j, (line_no, off, a, b, reason) in enumerate(skipped, start=len(lanes) + 1):
+    for j, (line_no, off, a, b, reason) in enumerate(cut.skipped, start=len(lanes) + 1):
         lanes.append(Lane(number=j, line=line_no, offset_m=off, start=None, end=None, clipped_start=a, clipped_end=b, skipped=reason))
     csp = lanes[0].start
     if params.start is not None and csp is not None:
         legs.insert(0, Leg(kind="transit", start=params.start, end=csp))
-    first_forward = order[0][1]
-    first_dir = base_bearing if first_forward else (base_bearing + 180.0) % 360.0
+    first_dir = f.base_bearing if order[0][1] else (f.base_bearing + 180.0) % 360.0
     return SweepPlan(
         lanes=tuple(lanes),
         legs=tuple(legs),
@@ -209,9 +195,54 @@ def parallel_track(area: BaseGeometry, world: GridWorld, params: SweepParams) ->
         grid_bearing_deg=first_dir,
         spacing_m=params.spacing_m,
         csp=csp,
-        bridged=bridged,
-        split=split,
+        bridged=cut.bridged,
+        split=cut.split,
     )
+
+
+@dataclass
+class _Cut:
+    """Lane lines cut into stretches of navigable water."""
+
+    pieces: list[_Piece]
+    skipped: list[tuple[int, float, XY, XY, str]]
+    bridged: int = 0
+    split: int = 0
+
+
+def _cut_lanes(area: BaseGeometry, world: GridWorld, params: SweepParams, f: _Frame, nav_grid: FollowGrid) -> _Cut:
+    """Each lane line clipped to the area and cut into navigable stretches, small obstacles bridged."""
+    cut = _Cut(pieces=[], skipped=[])
+    axis_aligned = abs(((f.base_bearing + 45.0) % 90.0) - 45.0) < 1e-9
+    for line_no, off in enumerate(f.offsets, start=1):
+        s = f.s_min + off
+        if axis_aligned:
+            s = _off_grid_line(s, f.n[0], f.n[1], world.spec)
+            off = s - f.s_min
+        line = LineString([f.point(s, f.t_lo), f.point(s, f.t_hi)])
+        coords = shapely.get_coordinates(line.intersection(area))
+        if len(coords) < 2:
+            continue
+        t = coords[:, 0] * f.u[0] + coords[:, 1] * f.u[1]
+        ta, tb = float(t.min()), float(t.max())
+        a, b = f.point(s, ta), f.point(s, tb)
+        runs, reason = _runs(world, a, b, ta, tb)
+        if not runs:
+            cut.skipped.append((line_no, off, a, b, reason or "no navigable water"))
+            continue
+        merged = [runs[0]]
+        for r in runs[1:]:
+            if _worth_going_round(nav_grid, f.point(s, merged[-1][1]), f.point(s, r[0]), params):
+                merged[-1] = (merged[-1][0], r[1])
+                cut.bridged += 1
+            else:
+                merged.append(r)
+                cut.split += 1
+        kept = [(t0, t1) for t0, t1 in merged if t1 - t0 >= world.spec.resolution]
+        if not kept:
+            cut.skipped.append((line_no, off, a, b, "shorter than a cell in navigable water"))
+        cut.pieces += [_Piece(line_no, off, t0, t1, (a, b)) for t0, t1 in kept]
+    return cut
 
 
 def _off_grid_line(s: float, nx: float, ny: float, spec: GridSpec) -> float:
