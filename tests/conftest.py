@@ -7,6 +7,7 @@ Coordinates are metres; the CRS (UTM 51N) only labels them.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -24,6 +25,19 @@ from usvplan.world import GridWorld, build_world
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLE = ROOT / "sample_data"
 DATA = Path(__file__).resolve().parent / "data"
+#: The workspace's shared real data (NOAA charts), read in place: they may not be copied into the project.
+SHARED = Path(os.environ.get("USVPLAN_SHARED_DATA", str(ROOT.parent / "shared" / "data")))
+
+
+def data_path(rel: str | Path) -> Path:
+    """A real data file: from ``sample_data/``, else from the shared data folder; skips the test when absent."""
+    for base in (SAMPLE, SHARED):
+        if (base / rel).exists():
+            return base / rel
+    pytest.skip(
+        f"{rel}: not in {SAMPLE} nor in {SHARED}; the NOAA charts are read in place from the workspace's "
+        "shared data (set USVPLAN_SHARED_DATA to its folder)"
+    )
 LOCAL_CRS = CRS.from_epsg(32651)
 
 

@@ -10,6 +10,8 @@ from usvplan import binarize
 from usvplan.binarize import INK
 from usvplan.chart import NODATA, OBSTACLE, WATER
 
+from .conftest import data_path
+
 
 def _between_class_variance(v: np.ndarray, t: float) -> float:
     lo, hi = v[v <= t], v[v > t]
@@ -34,7 +36,7 @@ def test_otsu_of_a_constant_is_that_constant() -> None:
 
 
 def test_noaa_palette_classes(sample) -> None:  # type: ignore[no-untyped-def]
-    with rasterio.open(sample / "rnc/noaa_19347/19347_2.KAP") as ds:
+    with rasterio.open(data_path("rnc/noaa_19347/19347_2.KAP")) as ds:
         cmap = ds.colormap(1)
     pal = np.array([cmap[i][:3] for i in range(9)])
     cls = binarize.classify_palette(pal, binarize.NOAA_LAND_COLORS, binarize.NOAA_WATER_COLORS, 40.0)

@@ -17,6 +17,8 @@ from rasterio.errors import NotGeoreferencedWarning
 
 from usvplan.cli import main
 
+from .conftest import SHARED, data_path
+
 GOLDEN = Path(__file__).resolve().parent / "golden"
 
 
@@ -66,7 +68,7 @@ def test_chart_figures_golden(sample: Path, tmp_path: Path, capsys) -> None:  # 
 
 def test_grid_choice_orders_the_free_cells(sample: Path, tmp_path: Path) -> None:
     # Annapolis has creeks cut off from the roads, so all three differ.
-    chart, area = sample / "enc/US5MD1MC/US5MD1MC.000", sample / "enc/annapolis_cell.geojson"
+    chart, area = data_path("enc/US5MD1MC/US5MD1MC.000"), sample / "areas/annapolis_cell.geojson"
     ones = {}
     for which in ("water", "reachable", "safe"):
         out = tmp_path / f"{which}.tif"
@@ -76,20 +78,22 @@ def test_grid_choice_orders_the_free_cells(sample: Path, tmp_path: Path) -> None
     assert ones["water"] > ones["reachable"] > ones["safe"] > 0
 
 
-def test_every_shipped_chart_reads(sample: Path, tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
-    cases = [
+@pytest.mark.parametrize(
+    ("chart", "area", "extra"),
+    [
         ("dalian/dalian_bay_gshhs_f_land.shp", "dalian/dalian_bay_search.geojson", []),
         ("dalian/dalian_gshhs_f_land.geojson", "dalian/dalian_paper_area.geojson", []),
         ("dalian/dalian_gshhs_f_landwater_utm51n_20m.tif", "dalian/dalian_search_box.geojson", ["--water-values", "1"]),
-        ("enc/US5MD1MC/US5MD1MC.000", "enc/annapolis_search.geojson", ["--min-depth", "0.5"]),
-        ("enc/enc_US5MD1MC_annapolis_landwater_utm18n_10m.tif", "enc/annapolis_search.geojson", ["--land-values", "2"]),
-        ("rnc/noaa_19347/19347_2.KAP", "rnc/noaa_19347/manele_bay_water.geojson", ["-r", "2", "--safety", "5"]),
-        ("rnc/noaa_19351/19351_2.KAP", "rnc/noaa_19351/kaumalapau_harbor_water.geojson", ["-r", "2", "--safety", "5"]),
-    ]
-    for i, (chart, area, extra) in enumerate(cases):
-        assert run("chart", sample / chart, "--area", sample / area, "-o", tmp_path / f"{i}.tif", "--json", *extra) == 0, chart
-        stats = json.loads(capsys.readouterr().out)
-        assert stats["reachable_water_m2"] > 0.5 * stats["area_m2"], chart
+        ("enc/US5MD1MC/US5MD1MC.000", "areas/annapolis_search.geojson", ["--min-depth", "0.5"]),
+        ("enc/enc_US5MD1MC_annapolis_landwater_utm18n_10m.tif", "areas/annapolis_search.geojson", ["--land-values", "2"]),
+        ("rnc/noaa_19347/19347_2.KAP", "areas/manele_bay_water.geojson", ["-r", "2", "--safety", "5"]),
+        ("rnc/noaa_19351/19351_2.KAP", "areas/kaumalapau_harbor_water.geojson", ["-r", "2", "--safety", "5"]),
+    ],
+)
+def test_every_real_chart_reads(chart: str, area: str, extra: list[str], sample: Path, tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    assert run("chart", data_path(chart), "--area", sample / area, "-o", tmp_path / "g.tif", "--json", *extra) == 0, chart
+    stats = json.loads(capsys.readouterr().out)
+    assert stats["reachable_water_m2"] > 0.5 * stats["area_m2"], chart
 
 
 def test_area_from_stdin(sample: Path, tmp_path: Path, monkeypatch, capsys) -> None:  # type: ignore[no-untyped-def]
@@ -152,7 +156,7 @@ def test_bad_input_gives_one_line_exit_2_and_no_output(
         "missing-chart": [tmp_path / "nope.gpkg", "--area", area],
         "missing-area": [chart, "--area", tmp_path / "nope.geojson"],
         "unreadable-chart": [garbage, "--area", area],
-        "no-overlap": [sample / "enc/US5MD1MC/US5MD1MC.000", "--area", area],
+        "no-overlap": [SHARED / "enc/US5MD1MC/US5MD1MC.000", "--area", area],
         "on-land": [chart, "--area", onland],
         "resolution-zero": [chart, "--area", area, "--resolution", "0"],
         "resolution-negative": [chart, "--area", area, "--resolution", "-5"],
@@ -160,12 +164,14 @@ def test_bad_input_gives_one_line_exit_2_and_no_output(
         "resolution-text": [chart, "--area", area, "--resolution", "ten"],
         "too-many-cells": [chart, "--area", area, "--resolution", "0.1"],
         "raster-without-method": [sample / "dalian/dalian_gshhs_f_landwater_utm51n_20m.tif", "--area", area],
-        "bsb-header": [sample / "rnc/noaa_19347/19347.BSB", "--area", area],
+        "bsb-header": [SHARED / "rnc/noaa_19347/19347.BSB", "--area", area],
         "bad-layer": [chart, "--area", area, "--layer", "nope"],
         "geographic-crs": [chart, "--area", area, "--crs", "EPSG:4326"],
         "bad-colour": [chart, "--area", area, "--land-color", "buff"],
         "unknown-option": [chart, "--area", area, "--bogus"],
     }
+    if case in ("no-overlap", "bsb-header"):
+        data_path(args[case][0].relative_to(SHARED))  # type: ignore[union-attr]  # skips without the NOAA charts
     out = tmp_path / "out" / "grid.tif"
     out.parent.mkdir()
     assert run("chart", *args[case], "-o", out) == 2  # type: ignore[arg-type]

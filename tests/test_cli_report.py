@@ -11,6 +11,8 @@ import pytest
 
 from usvplan.cli import main
 
+from .conftest import data_path
+
 GOLDEN = Path(__file__).resolve().parent / "golden"
 
 
@@ -28,9 +30,9 @@ def bay(sample: Path) -> list[str]:
 def annapolis(sample: Path) -> list[str]:
     return [
         "plan",
-        str(sample / "enc/annapolis_search.geojson"),
+        str(sample / "areas/annapolis_search.geojson"),
         "--chart",
-        str(sample / "enc/US5MD1MC/US5MD1MC.000"),
+        str(data_path("enc/US5MD1MC/US5MD1MC.000")),
         "--min-depth",
         "0.5",
         "--spacing",

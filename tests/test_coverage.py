@@ -22,6 +22,8 @@ from usvplan.sensor import SensorParams
 from usvplan.sweep import SweepParams
 from usvplan.world import GridWorld
 
+from .conftest import data_path
+
 
 def test_coverage_of_a_rectangle_with_an_island_by_hand(tiny_world) -> None:  # type: ignore[no-untyped-def]
     # 1000 x 600 m of water, a 100 x 100 m island in the middle; one route
@@ -126,9 +128,9 @@ SAMPLE_WORLDS = [
     ("dalian/dalian_bay_search.geojson", "dalian/dalian_bay_gshhs_f.gpkg", 10.0, 20.0, 200.0, ChartOptions()),
     ("dalian/dalian_paper_area.geojson", "dalian/dalian_bay_gshhs_f.gpkg", 10.0, 20.0, 200.0, ChartOptions()),
     ("dalian/dalian_search_box.geojson", "dalian/dalian_gshhs_f_land.geojson", 10.0, 20.0, 200.0, ChartOptions()),
-    ("enc/annapolis_search.geojson", "enc/US5MD1MC/US5MD1MC.000", 10.0, 20.0, 200.0, ChartOptions(enc=EncOptions(min_depth_m=0.5))),
-    ("rnc/noaa_19347/manele_bay_water.geojson", "rnc/noaa_19347/19347_2.KAP", 2.0, 5.0, 50.0, ChartOptions()),
-    ("rnc/noaa_19351/kaumalapau_harbor_water.geojson", "rnc/noaa_19351/19351_2.KAP", 2.0, 5.0, 50.0, ChartOptions()),
+    ("areas/annapolis_search.geojson", "enc/US5MD1MC/US5MD1MC.000", 10.0, 20.0, 200.0, ChartOptions(enc=EncOptions(min_depth_m=0.5))),
+    ("areas/manele_bay_water.geojson", "rnc/noaa_19347/19347_2.KAP", 2.0, 5.0, 50.0, ChartOptions()),
+    ("areas/kaumalapau_harbor_water.geojson", "rnc/noaa_19351/19351_2.KAP", 2.0, 5.0, 50.0, ChartOptions()),
 ]
 
 
@@ -137,7 +139,7 @@ def test_improved_planner_covers_99_percent_of_every_sample_world(
     sample: Path, area: str, chart: str, res: float, safety: float, sensor: float, opts: ChartOptions
 ) -> None:
     lw = load_world(
-        WorldRequest(area=str(sample / area), charts=(str(sample / chart),), chart_options=opts,
+        WorldRequest(area=str(sample / area), charts=(str(data_path(chart)),), chart_options=opts,
                      grid=GridParams(res, sensor + safety), safety_m=safety)
     )
     m = plan_mission(
@@ -151,7 +153,7 @@ def test_improved_planner_covers_99_percent_of_every_sample_world(
 
 def test_gap_filling_searches_what_the_pattern_missed(sample: Path) -> None:
     lw = load_world(
-        WorldRequest(area=str(sample / "enc/annapolis_search.geojson"), charts=(str(sample / "enc/US5MD1MC/US5MD1MC.000"),),
+        WorldRequest(area=str(sample / "areas/annapolis_search.geojson"), charts=(str(data_path("enc/US5MD1MC/US5MD1MC.000")),),
                      chart_options=ChartOptions(enc=EncOptions(min_depth_m=0.5)), grid=GridParams(10, 220))
     )
     params = MissionParams(sweep=SweepParams(spacing_m=283.0))

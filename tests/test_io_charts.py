@@ -25,6 +25,8 @@ from usvplan.io.inputs import LoadedWorld, WorldRequest, load_world
 from usvplan.io.vector import read_area
 from usvplan.params import ChartOptions, EncOptions, GridParams, RasterOptions
 
+from .conftest import data_path
+
 
 def load(
     area: Path, *charts: Path, res: float = 10.0, safety: float = 20.0, margin: float = 220.0, **chart_kw: object
@@ -92,9 +94,9 @@ def test_gpkg_layers_are_read_as_land_and_coastline(sample: Path) -> None:
 
 @pytest.fixture(scope="module")
 def annapolis(sample: Path) -> dict[str, LoadedWorld]:
-    area = sample / "enc/annapolis_cell.geojson"
-    enc = sample / "enc/US5MD1MC/US5MD1MC.000"
-    tif = sample / "enc/enc_US5MD1MC_annapolis_landwater_utm18n_10m.tif"
+    area = sample / "areas/annapolis_cell.geojson"
+    enc = data_path("enc/US5MD1MC/US5MD1MC.000")
+    tif = data_path("enc/enc_US5MD1MC_annapolis_landwater_utm18n_10m.tif")
     return {
         "enc": load(area, enc),
         "enc-all-depare": load(area, enc, enc=EncOptions(min_depth_m=-10.0, structures=False)),
@@ -115,7 +117,7 @@ def test_enc_water_matches_its_geotiff(annapolis: dict[str, LoadedWorld]) -> Non
 
 def test_enc_hazards_are_obstacles(sample: Path, annapolis: dict[str, LoadedWorld]) -> None:
     lw = annapolis["enc"]
-    enc = sample / "enc/US5MD1MC/US5MD1MC.000"
+    enc = data_path("enc/US5MD1MC/US5MD1MC.000")
     hits = 0
     for layer in ("OBSTRN", "UWTROC", "WRECKS"):
         gdf = pyogrio.read_dataframe(enc, layer=layer)
@@ -131,8 +133,8 @@ def test_enc_hazards_are_obstacles(sample: Path, annapolis: dict[str, LoadedWorl
 
 
 def test_enc_min_depth_only_removes_water(sample: Path) -> None:
-    area = sample / "enc/annapolis_search.geojson"
-    enc = sample / "enc/US5MD1MC/US5MD1MC.000"
+    area = sample / "areas/annapolis_search.geojson"
+    enc = data_path("enc/US5MD1MC/US5MD1MC.000")
     shallow = load(area, enc, enc=EncOptions(min_depth_m=0.0)).world
     deep = load(area, enc, enc=EncOptions(min_depth_m=2.0)).world
     assert not (deep.free & ~shallow.free).any()
@@ -169,15 +171,15 @@ def classify_points(lw: LoadedWorld, points: list[tuple[float, float]]) -> list[
 @pytest.mark.parametrize(
     ("chart", "area", "land", "sea"),
     [
-        (MANELE, "rnc/noaa_19347/manele_bay_water.geojson", MANELE_LAND, MANELE_WATER),
-        (KAUMALAPAU, "rnc/noaa_19351/kaumalapau_harbor_water.geojson", KAUMALAPAU_LAND, KAUMALAPAU_WATER),
+        (MANELE, "areas/manele_bay_water.geojson", MANELE_LAND, MANELE_WATER),
+        (KAUMALAPAU, "areas/kaumalapau_harbor_water.geojson", KAUMALAPAU_LAND, KAUMALAPAU_WATER),
     ],
 )
 def test_raster_chart_land_and_water_at_hand_read_points(
     sample: Path, chart: Path, area: str, land: list[tuple[float, float]], sea: list[tuple[float, float]]
 ) -> None:
     # A margin wide enough to take in the whole chart.
-    lw = load(sample / area, sample / chart, res=2.0, safety=4.0, margin=800.0)
+    lw = load(sample / area, data_path(chart), res=2.0, safety=4.0, margin=800.0)
     assert classify_points(lw, land) == [False] * len(land)
     assert classify_points(lw, sea) == [True] * len(sea)
     (rc,) = lw.charts
@@ -188,13 +190,13 @@ def test_raster_chart_land_and_water_at_hand_read_points(
 @pytest.mark.parametrize(
     ("chart", "area"),
     [
-        (MANELE, "rnc/noaa_19347/manele_bay_water.geojson"),
-        (KAUMALAPAU, "rnc/noaa_19351/kaumalapau_harbor_water.geojson"),
-        (KAUMALAPAU, "rnc/noaa_19351/kaumalapau_offshore_water.geojson"),
+        (MANELE, "areas/manele_bay_water.geojson"),
+        (KAUMALAPAU, "areas/kaumalapau_harbor_water.geojson"),
+        (KAUMALAPAU, "areas/kaumalapau_offshore_water.geojson"),
     ],
 )
 def test_no_text_or_soundings_left_as_obstacles(sample: Path, chart: Path, area: str) -> None:
-    lw = load(sample / area, sample / chart, res=1.0, safety=4.0)
+    lw = load(sample / area, data_path(chart), res=1.0, safety=4.0)
     w = lw.world
     inside = w.area_mask
     assert inside.sum() > 20_000
@@ -203,7 +205,7 @@ def test_no_text_or_soundings_left_as_obstacles(sample: Path, chart: Path, area:
     # test is about the binarisation, not an empty picture.
     raw = load(
         sample / area,
-        sample / chart,
+        data_path(chart),
         res=1.0,
         safety=4.0,
         raster=RasterOptions(land_colors=NOAA_LAND_COLORS + ((0, 0, 0),), min_speck_m2=0.0),
@@ -212,7 +214,7 @@ def test_no_text_or_soundings_left_as_obstacles(sample: Path, chart: Path, area:
 
 
 def test_raster_chart_cutline_bounds_the_coverage(sample: Path) -> None:
-    lw = load(sample / "rnc/noaa_19347/manele_bay_water.geojson", sample / MANELE, res=2.0, safety=4.0)
+    lw = load(sample / "areas/manele_bay_water.geojson", data_path(MANELE), res=2.0, safety=4.0)
     # The grid's margin reaches past the chart's bottom neatline: no data there.
     assert lw.world.nodata.any()
     assert not (lw.world.nodata & lw.world.free).any()
@@ -268,9 +270,9 @@ def test_multipolygon_area_is_unioned(tmp_path: Path) -> None:
 
 def test_chart_far_away_is_refused(sample: Path) -> None:
     with pytest.raises(FileInputError, match="does not overlap"):
-        load(sample / "dalian/dalian_bay_search.geojson", sample / "enc/US5MD1MC/US5MD1MC.000")
+        load(sample / "dalian/dalian_bay_search.geojson", data_path("enc/US5MD1MC/US5MD1MC.000"))
     with pytest.raises(FileInputError, match="no data in or near"):
-        load(sample / "enc/annapolis_search.geojson", sample / "dalian/dalian_bay_gshhs_f.gpkg")
+        load(sample / "areas/annapolis_search.geojson", sample / "dalian/dalian_bay_gshhs_f.gpkg")
 
 
 def test_open_sea_inside_a_coastline_chart_is_fine(tmp_path: Path, sample: Path) -> None:

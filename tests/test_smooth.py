@@ -9,7 +9,7 @@ import pytest
 from shapely.geometry import box
 
 from usvplan.grid.follow import FollowGrid
-from usvplan.smooth import apex_radius, bezier_bernstein, cut_for_radius, de_casteljau, smooth_spans
+from usvplan.smooth import apex_radius, bezier_bernstein, cut_for_radius, de_casteljau, quadratic_bezier, smooth_spans
 
 
 def test_de_casteljau_equals_the_bernstein_sum() -> None:
@@ -77,3 +77,26 @@ def test_smoothing_relaxes_a_corner_that_would_hit_an_obstacle(tiny_world) -> No
     r, c = w.spec.rowcol(out[:, 0], out[:, 1])
     assert grid.mask[r, c].all()
     assert stats.relaxed + stats.sharp == 1
+
+
+def test_the_corner_formula_in_use_is_the_quadratic_bernstein_curve() -> None:
+    rng = np.random.default_rng(11)
+    for n in (2, 3, 7, 25):
+        a, v, b = (tuple(p) for p in rng.uniform(-20, 20, (3, 2)))
+        pts = np.asarray(quadratic_bezier(a, v, b, n))  # type: ignore[arg-type]
+        k = np.linspace(0, 1, n)
+        assert np.allclose(pts, bezier_bernstein(np.array([a, v, b]), k), atol=1e-9)
+        assert np.allclose(pts, de_casteljau(np.array([a, v, b]), k), atol=1e-9)
+
+
+def test_a_smoothed_corner_is_that_curve_with_the_cut_for_the_radius(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    # One right-angle corner in open water: the curve is the quadratic of the cut that gives the radius.
+    w = tiny_world(area=box(0, 0, 100, 100), safety=0.0)
+    grid = FollowGrid(w.spec, w.free)
+    route = np.array([[10.5, 50.5], [50.5, 50.5], [50.5, 90.5]])
+    out, _, stats = smooth_spans(route, [(1, 1)], grid, radius_m=8.0)
+    cut = cut_for_radius(8.0, math.pi / 2)
+    n = int(math.ceil(90.0 / 7.5)) + 1
+    expected = quadratic_bezier((50.5 - cut, 50.5), (50.5, 50.5), (50.5, 50.5 + cut), n)
+    assert np.allclose(out[1:-1], expected, atol=1e-9)
+    assert stats.min_radius_m == pytest.approx(8.0)

@@ -33,7 +33,6 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-import numpy.typing as npt
 import rasterio.features
 import shapely
 from scipy import ndimage
@@ -324,20 +323,8 @@ def measure(
     footprint: Footprint = "swath",
     min_missed_m2: float | None = None,
 ) -> Coverage:
-    """Coverage of ``route`` over the world's search area (see :class:`CoverageMeter`).
+    """Coverage of ``route`` (metres) over the world's search area, measured once.
 
-    Parameters
-    ----------
-    world
-        The grid world.
-    route
-        The route as sailed, metres.
-    spacing_m, sensor_range_m
-        Track spacing S and sensor range R, metres.
-    footprint
-        ``swath`` or ``disk``.
-    min_missed_m2
-        Missed patches smaller than this are counted but not listed as
-        polygons; default a quarter of a footprint-wide square.
+    The parameters are those of :class:`CoverageMeter`.
     """
     return CoverageMeter(world, spacing_m, sensor_range_m, footprint, min_missed_m2).add(route)

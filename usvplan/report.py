@@ -26,6 +26,7 @@ from usvplan.coverage import Coverage
 from usvplan.crs import WGS84, crs_label, transformer
 from usvplan.geometry import XY
 from usvplan.mission import Mission, PathMetrics
+from usvplan.world import WaterFigures
 
 LonLat = list[float]
 
@@ -82,20 +83,6 @@ class Parameters:
     turn_radius_m: float | None
     start: LonLat | None
     seed: int
-
-
-@dataclass(frozen=True)
-class GridFigures:
-    rows: int
-    cols: int
-    cells: int
-    area_m2: float
-    water_m2: float
-    land_m2: float
-    nodata_m2: float
-    reachable_water_m2: float
-    unreachable_water_m2: float
-    navigable_water_m2: float
 
 
 @dataclass(frozen=True)
@@ -248,7 +235,7 @@ class Report:
     usvplan: str
     inputs: Inputs
     parameters: Parameters
-    grid: GridFigures
+    grid: WaterFigures
     csp: LonLat | None
     path: PathSection
     smoothness: SmoothnessFigures
@@ -325,7 +312,7 @@ def build_report(mission: Mission, info: RunInfo, runtime_s: float, route_names:
         usvplan=__version__,
         inputs=Inputs(info.area, list(info.charts), info.unknown, list(info.chart_descriptions)),
         parameters=_parameters(m, info, pos),
-        grid=_grid(m),
+        grid=m.world.stats().rounded(),
         csp=pos(m.plan.csp),
         path=path,
         smoothness=final.smoothness,
@@ -357,22 +344,6 @@ def _parameters(m: Mission, info: RunInfo, pos: _Positions) -> Parameters:
         turn_radius_m=rounded(m.turn_radius_m, 3),
         start=pos(sweep.start),
         seed=m.params.seed,
-    )
-
-
-def _grid(m: Mission) -> GridFigures:
-    s = m.world.stats()
-    return GridFigures(
-        rows=s.rows,
-        cols=s.cols,
-        cells=s.cells,
-        area_m2=round(s.area_m2, 1),
-        water_m2=round(s.water_m2, 1),
-        land_m2=round(s.land_m2, 1),
-        nodata_m2=round(s.nodata_m2, 1),
-        reachable_water_m2=round(s.reachable_water_m2, 1),
-        unreachable_water_m2=round(s.unreachable_water_m2, 1),
-        navigable_water_m2=round(s.navigable_water_m2, 1),
     )
 
 

@@ -91,14 +91,12 @@ class ObstacleSet:
 
 
 @dataclass(frozen=True)
-class WorldStats:
-    """Figures of a grid world; areas in square metres inside the search area."""
+class WaterFigures:
+    """The grid's size and what lies inside the search area; areas in square metres."""
 
     rows: int
     cols: int
     cells: int
-    resolution_m: float
-    crs: str
     area_m2: float
     water_m2: float
     land_m2: float
@@ -106,14 +104,34 @@ class WorldStats:
     reachable_water_m2: float
     unreachable_water_m2: float
     navigable_water_m2: float
+
+    def rounded(self) -> WaterFigures:
+        """These figures alone (not a subclass's) with areas rounded to 0.1 m2, as reports give them."""
+        return WaterFigures(
+            rows=self.rows,
+            cols=self.cols,
+            cells=self.cells,
+            area_m2=round(self.area_m2, 1),
+            water_m2=round(self.water_m2, 1),
+            land_m2=round(self.land_m2, 1),
+            nodata_m2=round(self.nodata_m2, 1),
+            reachable_water_m2=round(self.reachable_water_m2, 1),
+            unreachable_water_m2=round(self.unreachable_water_m2, 1),
+            navigable_water_m2=round(self.navigable_water_m2, 1),
+        )
+
+
+@dataclass(frozen=True)
+class WorldStats(WaterFigures):
+    """Figures of a grid world: :class:`WaterFigures` and the grid's cell size, CRS and safety distance."""
+
+    resolution_m: float
+    crs: str
     safety_m: float
 
     def as_dict(self) -> dict[str, float | int | str]:
         """Plain values, rounded for reports (areas to 1 m2)."""
-        out: dict[str, float | int | str] = {}
-        for k, v in self.__dict__.items():
-            out[k] = round(v, 1) if isinstance(v, float) else v
-        return out
+        return {k: round(v, 1) if isinstance(v, float) else v for k, v in self.__dict__.items()}
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,7 +1,8 @@
 """The ``usvplan`` command line: parses, calls the library, prints.
 
-Every command lives in a module of its own; this one holds the application,
-the one-line error reporting and the exit codes:
+Every command lives in a module of its own, registered on the application
+of :mod:`usvplan.cli.app`; this one runs it, with the one-line error
+reporting and the exit codes:
 
 * 0 success;
 * 1 a planning failure (or an unexpected error);
@@ -20,46 +21,12 @@ import sys
 import traceback
 import warnings
 from collections.abc import Sequence
-from typing import TextIO
 
-import typer
-
-from usvplan import __version__
+from usvplan.cli import chart, plan  # noqa: F401  (each module registers its command)
+from usvplan.cli.app import app, echo_err
+from usvplan.cli.options import option_name
 from usvplan.errors import EXIT_FAILURE, EXIT_USAGE, ParameterError, UsvplanError, UsvplanWarning
 
-app = typer.Typer(
-    name="usvplan",
-    help="Plan maritime search routes for unmanned surface vehicles.",
-    no_args_is_help=True,
-    add_completion=True,
-    pretty_exceptions_enable=False,
-    rich_markup_mode=None,
-    context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100},
-)
-
-
-def _version(value: bool) -> None:
-    if value:
-        typer.echo(f"usvplan {__version__}")
-        raise typer.Exit()
-
-
-@app.callback()
-def _root(
-    version: bool = typer.Option(
-        False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
-    ),
-) -> None:
-    """Plan maritime search routes for unmanned surface vehicles."""
-
-
-def _register() -> None:
-    from usvplan.cli import chart, plan  # noqa: F401  (registers the commands)
-
-
-def echo_err(message: str, stream: TextIO | None = None) -> None:
-    """One line to stderr."""
-    print(message, file=stream or sys.stderr, flush=True)
 
 
 def _show_warning(message: Warning | str, category: type[Warning], *args: object, **kwargs: object) -> None:
@@ -91,7 +58,6 @@ def _usage_message(exc: Exception) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; return the exit code (the console script exits with it)."""
-    _register()
     args = list(sys.argv[1:] if argv is None else argv)
     with warnings.catch_warnings():
         warnings.simplefilter("always", UsvplanWarning)
@@ -99,8 +65,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             result = app(args=args, prog_name="usvplan", standalone_mode=False)
         except ParameterError as exc:
-            from usvplan.cli.options import option_name
-
             echo_err(f"usvplan: error: {exc.message(option_name)}")
             return exc.exit_code
         except UsvplanError as exc:

@@ -9,7 +9,7 @@ from typing import Annotated
 
 import typer
 
-from usvplan.cli import app
+from usvplan.cli.app import app
 from usvplan.cli import options as o
 from usvplan.cli.messages import Messages
 from usvplan.io.atomic import OutputSet
@@ -50,6 +50,7 @@ AsJson = Annotated[bool, typer.Option("--json", help="Print the figures as JSON 
 
 
 @app.command("chart")
+@o.with_world_options
 def chart_command(
     charts: Charts,
     area: Area,
@@ -57,30 +58,10 @@ def chart_command(
     png: Png = None,
     grid: Grid = "water",
     as_json: AsJson = False,
-    resolution: o.Resolution = o.DEFAULT_RESOLUTION_M,
-    safety: o.Safety = o.DEFAULT_SAFETY_M,
-    sensor_range: o.SensorRange = o.DEFAULT_SENSOR_RANGE_M,
-    margin: o.Margin = None,
-    max_cells: o.MaxCells = o.DEFAULT_MAX_CELLS,
-    crs: o.Crs = None,
-    area_crs: o.AreaCrs = None,
-    layer: o.Layer = None,
-    band: o.Band = 1,
-    water_values: o.WaterValues = None,
-    land_values: o.LandValues = None,
-    threshold: o.Threshold = None,
-    otsu: o.Otsu = False,
-    water_side: o.WaterSide = "above",
-    land_color: o.LandColor = None,
-    water_color: o.WaterColor = None,
-    color_tolerance: o.ColorTolerance = o.DEFAULT_COLOR_TOLERANCE,
-    min_speck: o.MinSpeck = None,
-    min_depth: o.MinDepth = 0.0,
-    hazard_radius: o.HazardRadius = 10.0,
-    no_structures: o.NoStructures = False,
     overwrite: o.Overwrite = False,
     quiet: o.Quiet = False,
     verbose: o.Verbose = False,
+    world: o.WorldOptions = o.WorldOptions(),
 ) -> None:
     """Rasterise charts into the binary grid world around a search area.
 
@@ -93,13 +74,7 @@ def chart_command(
     outputs.check(output)
     if png is not None:
         outputs.check(png)
-    grid_p = o.grid_params(resolution=resolution, sensor_range=sensor_range, safety=safety, margin=margin, max_cells=max_cells)
-    options = o.chart_options(
-        layer=layer, band=band, water_values=water_values, land_values=land_values, threshold=threshold, otsu=otsu,
-        water_side=water_side, land_color=land_color, water_color=water_color, color_tolerance=color_tolerance,
-        min_speck=min_speck, min_depth=min_depth, hazard_radius=hazard_radius, no_structures=no_structures,
-    )
-    request = o.world_request(area, charts, options, grid_p, safety, crs, area_crs)
+    request = world.request(area, charts)
     say = Messages(quiet=quiet, verbose=verbose)
     with say.status("reading and rasterising the charts"):
         loaded = load_world(request)

@@ -1,15 +1,23 @@
 """Options shared by the commands, and their conversion to parameter sets.
 
 Each option is an ``Annotated`` alias so that ``usvplan chart`` and
-``usvplan plan`` declare the same flag with the same help, unit and default.
+``usvplan plan`` declare the same flag with the same help, unit and default;
+the options that build the grid world are declared once, in
+:class:`WorldOptions`, and added to a command by :func:`with_world_options`.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import functools
+import inspect
 import math
 import re
+import typing
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any, TypeVar
 
 import typer
 
@@ -237,66 +245,102 @@ def parse_color(text: str, param: str) -> RGB:
     raise ParameterError(param, f"has {text!r}, which is not a colour (#rrggbb or r,g,b with 0-255)")
 
 
-def chart_options(
-    *,
-    layer: list[str] | None,
-    band: int,
-    water_values: str | None,
-    land_values: str | None,
-    threshold: float | None,
-    otsu: bool,
-    water_side: str,
-    land_color: list[str] | None,
-    water_color: list[str] | None,
-    color_tolerance: float,
-    min_speck: float | None,
-    min_depth: float,
-    hazard_radius: float,
-    no_structures: bool,
-) -> ChartOptions:
-    """Build :class:`ChartOptions` from the parsed flags (validating them)."""
-    raster = RasterOptions(
-        band=band,
-        water_values=parse_values(water_values, "water_values"),
-        land_values=parse_values(land_values, "land_values"),
-        threshold=threshold,
-        otsu=otsu,
-        water_side=water_side,  # type: ignore[arg-type]  # validated by RasterOptions
-        land_colors=tuple(parse_color(c, "land_colors") for c in land_color or ()),
-        water_colors=tuple(parse_color(c, "water_colors") for c in water_color or ()),
-        color_tolerance=color_tolerance,
-        min_speck_m2=min_speck,
-    )
-    enc = EncOptions(min_depth_m=min_depth, hazard_radius_m=hazard_radius, structures=not no_structures)
-    return ChartOptions(layers=tuple(layer or ()), raster=raster, enc=enc)
+@dataclass(frozen=True)
+class WorldOptions:
+    """The options of every command that builds a grid world: grid, CRS, chart reading.
 
+    Its fields are the options themselves (with their flags, help and
+    defaults); :func:`with_world_options` adds them to a command.
+    """
 
-def world_request(
-    area: str, charts: list[Path], options: ChartOptions, grid: GridParams, safety: float, crs: str | None, area_crs: str | None
-) -> WorldRequest:
-    """The :class:`WorldRequest` of a command's options."""
-    return WorldRequest(
-        area=area,
-        charts=tuple(str(p) for p in charts),
-        chart_options=options,
-        grid=grid,
-        safety_m=safety,
-        crs=crs,
-        area_crs=area_crs,
-    )
+    resolution: Resolution = DEFAULT_RESOLUTION_M
+    safety: Safety = DEFAULT_SAFETY_M
+    sensor_range: SensorRange = DEFAULT_SENSOR_RANGE_M
+    margin: Margin = None
+    max_cells: MaxCells = DEFAULT_MAX_CELLS
+    crs: Crs = None
+    area_crs: AreaCrs = None
+    layer: Layer = None
+    band: Band = 1
+    water_values: WaterValues = None
+    land_values: LandValues = None
+    threshold: Threshold = None
+    otsu: Otsu = False
+    water_side: WaterSide = "above"
+    land_color: LandColor = None
+    water_color: WaterColor = None
+    color_tolerance: ColorTolerance = DEFAULT_COLOR_TOLERANCE
+    min_speck: MinSpeck = None
+    min_depth: MinDepth = 0.0
+    hazard_radius: HazardRadius = 10.0
+    no_structures: NoStructures = False
 
-
-def grid_params(*, resolution: float, sensor_range: float, safety: float, margin: float | None, max_cells: int) -> GridParams:
-    """Grid parameters; the margin is at least sensor range + safety (its default)."""
-    floor = require_positive(sensor_range, "range_m") + require_non_negative(safety, "safety_m")
-    if margin is not None and math.isfinite(margin) and margin < floor:
-        raise ParameterError(
-            "margin_m",
-            f"{margin:g} is less than {{}} + {{}} ({floor:g} m): the vehicle going round an obstacle near "
-            "the boundary would leave the grid",
-            ("range_m", "safety_m"),
+    def request(self, area: str, charts: list[Path]) -> WorldRequest:
+        """What to load: ``area`` and ``charts`` with these options (each value validated here)."""
+        raster = RasterOptions(
+            band=self.band,
+            water_values=parse_values(self.water_values, "water_values"),
+            land_values=parse_values(self.land_values, "land_values"),
+            threshold=self.threshold,
+            otsu=self.otsu,
+            water_side=self.water_side,  # type: ignore[arg-type]  # validated by RasterOptions
+            land_colors=tuple(parse_color(c, "land_colors") for c in self.land_color or ()),
+            water_colors=tuple(parse_color(c, "water_colors") for c in self.water_color or ()),
+            color_tolerance=self.color_tolerance,
+            min_speck_m2=self.min_speck,
         )
-    return GridParams(resolution_m=resolution, margin_m=floor if margin is None else margin, max_cells=max_cells)
+        enc = EncOptions(min_depth_m=self.min_depth, hazard_radius_m=self.hazard_radius, structures=not self.no_structures)
+        return WorldRequest(
+            area=area,
+            charts=tuple(str(p) for p in charts),
+            chart_options=ChartOptions(layers=tuple(self.layer or ()), raster=raster, enc=enc),
+            grid=self.grid(),
+            safety_m=self.safety,
+            crs=self.crs,
+            area_crs=self.area_crs,
+        )
+
+    def grid(self) -> GridParams:
+        """Grid parameters; the margin is at least sensor range + safety (its default)."""
+        floor = require_positive(self.sensor_range, "range_m") + require_non_negative(self.safety, "safety_m")
+        margin = self.margin
+        if margin is not None and math.isfinite(margin) and margin < floor:
+            raise ParameterError(
+                "margin_m",
+                f"{margin:g} is less than {{}} + {{}} ({floor:g} m): the vehicle going round an obstacle near "
+                "the boundary would leave the grid",
+                ("range_m", "safety_m"),
+            )
+        return GridParams(resolution_m=self.resolution, margin_m=floor if margin is None else margin, max_cells=self.max_cells)
+
+
+Command = TypeVar("Command", bound=Callable[..., None])
+
+
+def with_world_options(command: Command) -> Command:
+    """Give a command the :class:`WorldOptions`, handed to it as its ``world`` argument.
+
+    The command's own parameters come first in its help, then these; its
+    ``world`` parameter is filled from them and is not an option itself.
+    """
+    hints = typing.get_type_hints(WorldOptions, include_extras=True)
+    names = [f.name for f in dataclasses.fields(WorldOptions)]
+    shared = [
+        inspect.Parameter(n, inspect.Parameter.KEYWORD_ONLY, default=getattr(WorldOptions, n), annotation=hints[n]) for n in names
+    ]
+    own_hints = typing.get_type_hints(command, include_extras=True)
+    own = [p.replace(annotation=own_hints.get(p.name, p.annotation)) for p in inspect.signature(command).parameters.values()]
+
+    @functools.wraps(command)
+    def run(**kwargs: Any) -> None:
+        world = WorldOptions(**{n: kwargs.pop(n) for n in names})
+        command(**kwargs, world=world)
+
+    params = [p.replace(kind=inspect.Parameter.KEYWORD_ONLY) for p in own if p.name != "world"] + shared
+    run.__signature__ = inspect.Signature(params)  # type: ignore[attr-defined]
+    run.__annotations__ = {p.name: p.annotation for p in params}
+    del run.__wrapped__  # typer must read the signature above, not the command's
+    return typing.cast(Command, run)
 
 
 #: The CLI option of each library parameter, for messages (see :class:`usvplan.errors.ParameterError`).

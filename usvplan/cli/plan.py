@@ -21,7 +21,7 @@ import typer
 from shapely.geometry import Point
 
 from usvplan.avoid import PLANNERS
-from usvplan.cli import app, echo_err
+from usvplan.cli.app import app, echo_err
 from usvplan.cli import options as o
 from usvplan.cli.messages import Messages
 from usvplan.crs import WGS84, grid_bearing_of_true_north, to_crs
@@ -92,6 +92,7 @@ def parse_time(text: str | None) -> _dt.datetime | None:
 
 
 @app.command("plan")
+@o.with_world_options
 def plan_command(
     area: Area,
     chart: Charts,
@@ -113,30 +114,10 @@ def plan_command(
     max_route_points: MaxRoutePoints = 250,
     no_map: NoMap = False,
     start_time: StartTime = None,
-    resolution: o.Resolution = o.DEFAULT_RESOLUTION_M,
-    safety: o.Safety = o.DEFAULT_SAFETY_M,
-    sensor_range: o.SensorRange = o.DEFAULT_SENSOR_RANGE_M,
-    margin: o.Margin = None,
-    max_cells: o.MaxCells = o.DEFAULT_MAX_CELLS,
-    crs: o.Crs = None,
-    area_crs: o.AreaCrs = None,
-    layer: o.Layer = None,
-    band: o.Band = 1,
-    water_values: o.WaterValues = None,
-    land_values: o.LandValues = None,
-    threshold: o.Threshold = None,
-    otsu: o.Otsu = False,
-    water_side: o.WaterSide = "above",
-    land_color: o.LandColor = None,
-    water_color: o.WaterColor = None,
-    color_tolerance: o.ColorTolerance = o.DEFAULT_COLOR_TOLERANCE,
-    min_speck: o.MinSpeck = None,
-    min_depth: o.MinDepth = 0.0,
-    hazard_radius: o.HazardRadius = 10.0,
-    no_structures: o.NoStructures = False,
     overwrite: o.Overwrite = False,
     quiet: o.Quiet = False,
     verbose: o.Verbose = False,
+    world: o.WorldOptions = o.WorldOptions(),
 ) -> None:
     """Plan a parallel track search over AREA and sail it in simulation.
 
@@ -146,20 +127,14 @@ def plan_command(
     """
     t0 = time.perf_counter()
     say = Messages(quiet=quiet, verbose=verbose)
-    params = mission_params(spacing=spacing, angle=angle, sensor_range=sensor_range, speed=speed, turn_rate=turn_rate,
+    params = mission_params(spacing=spacing, angle=angle, sensor_range=world.sensor_range, speed=speed, turn_rate=turn_rate,
                             planner=planner, smooth=not no_smooth, fill=not no_fill, footprint=footprint,
                             turn_radius=turn_radius, seed=seed)
     files = PlanFiles(folder=out, geojson=output, map=not no_map)
     gpx = GpxOptions(max_route_points=max_route_points, time=parse_time(start_time))
     check_percent(min_coverage)
     start_lonlat = parse_lonlat(start, "start") if start is not None else None
-    charts = o.chart_options(
-        layer=layer, band=band, water_values=water_values, land_values=land_values, threshold=threshold, otsu=otsu,
-        water_side=water_side, land_color=land_color, water_color=water_color, color_tolerance=color_tolerance,
-        min_speck=min_speck, min_depth=min_depth, hazard_radius=hazard_radius, no_structures=no_structures,
-    )
-    grid = o.grid_params(resolution=resolution, sensor_range=sensor_range, safety=safety, margin=margin, max_cells=max_cells)
-    request = o.world_request(area, chart, charts, grid, safety, crs, area_crs)
+    request = world.request(area, chart)
     outputs = OutputSet(overwrite=overwrite, create_dirs=True)
     targets = files.targets(outputs)
     loaded, mission, info = _plan(request, params, unknown, start_lonlat, say)

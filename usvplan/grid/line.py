@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from usvplan.world import GridSpec
+from usvplan.grid.spec import GridSpec
 
 _EPS = 1e-9
 
@@ -130,20 +130,8 @@ def segment_clear_cells(
 
     if not free(r, c):
         return False
-    du, dv = u1 - u0, v1 - v0
-    inf = math.inf
-    if du > 0:
-        step_c, t_max_x, t_dx = 1, (c + 1 - u0) / du, 1.0 / du
-    elif du < 0:
-        step_c, t_max_x, t_dx = -1, (u0 - c) / -du, -1.0 / du
-    else:
-        step_c, t_max_x, t_dx = 0, inf, inf
-    if dv > 0:
-        step_r, t_max_y, t_dy = 1, (r + 1 - v0) / dv, 1.0 / dv
-    elif dv < 0:
-        step_r, t_max_y, t_dy = -1, (v0 - r) / -dv, -1.0 / dv
-    else:
-        step_r, t_max_y, t_dy = 0, inf, inf
+    step_c, t_max_x, t_dx = _axis_steps(u0, u1 - u0, c)
+    step_r, t_max_y, t_dy = _axis_steps(v0, v1 - v0, r)
     for _ in range(abs(c_end - c) + abs(r_end - r) + 2):
         if r == r_end and c == c_end:
             return True
@@ -170,6 +158,15 @@ def segment_clear_cells(
         if not free(r, c):
             return False
     return True
+
+
+def _axis_steps(u0: float, du: float, cell: int) -> tuple[int, float, float]:
+    """Along one axis: the cell step, the parameter of the first cell boundary crossed, and the parameter per cell."""
+    if du > 0:
+        return 1, (cell + 1 - u0) / du, 1.0 / du
+    if du < 0:
+        return -1, (u0 - cell) / -du, -1.0 / du
+    return 0, math.inf, math.inf
 
 
 def reentry(spec: GridSpec, mask: npt.NDArray[np.bool_], p: tuple[float, float], q: tuple[float, float]) -> tuple[bool, float | None]:
