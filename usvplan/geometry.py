@@ -20,6 +20,8 @@ XY = tuple[float, float]
 Points = npt.NDArray[np.float64]
 #: A boolean grid mask, ``(rows, cols)``; row 0 is the north edge.
 Mask = npt.NDArray[np.bool_]
+#: ``(minx, miny, maxx, maxy)``, in the units of its CRS.
+BBox = tuple[float, float, float, float]
 
 
 def bearing_deg(a: XY, b: XY) -> float:

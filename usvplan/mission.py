@@ -17,7 +17,12 @@ from usvplan.avoid import PLANNERS
 from usvplan.coverage import FOOTPRINTS, Coverage, Footprint
 from usvplan.geometry import XY, Points, length
 from usvplan.metrics import Clearance, Excursion, Smoothness
-from usvplan.params import Vehicle, require_choice, require_non_negative, require_positive
+from usvplan.params import (
+    Vehicle,
+    require_choice,
+    require_non_negative,
+    require_positive,
+)
 from usvplan.sensor import SensorParams
 from usvplan.sim import SimResult
 from usvplan.smooth import SmoothStats

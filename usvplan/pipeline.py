@@ -38,7 +38,14 @@ from usvplan.geometry import XY, Mask, Points, as_points, bearing_deg
 from usvplan.grid.dilate import edge_band
 from usvplan.grid.follow import FollowGrid
 from usvplan.metrics import clearance, excursion, simplify_clear, smoothness, turns
-from usvplan.mission import GapFill, Measured, Mission, MissionParams, PathMetrics, Route
+from usvplan.mission import (
+    GapFill,
+    Measured,
+    Mission,
+    MissionParams,
+    PathMetrics,
+    Route,
+)
 from usvplan.sensor import RangeSensor
 from usvplan.sim import SimResult, SimWorld, make_sim_world, sail_on, simulate
 from usvplan.smooth import SmoothStats, smooth_spans

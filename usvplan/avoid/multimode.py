@@ -54,7 +54,14 @@ from usvplan.avoid.base import AvoidContext, Bypass
 from usvplan.avoid.decision import decide_mode, measure_borders, observation_point
 from usvplan.avoid.forward import forward_only
 from usvplan.geometry import XY, path_length
-from usvplan.grid.follow import FollowGrid, Hand, Hit, Outcome, follow, follow_turning_back
+from usvplan.grid.follow import (
+    FollowGrid,
+    Hand,
+    Hit,
+    Outcome,
+    follow,
+    follow_turning_back,
+)
 from usvplan.grid.line import reentry
 
 

@@ -25,8 +25,13 @@ from collections.abc import Sequence
 from usvplan.cli import chart, plan  # noqa: F401  (each module registers its command)
 from usvplan.cli.app import app, echo_err
 from usvplan.cli.options import option_name
-from usvplan.errors import EXIT_FAILURE, EXIT_USAGE, ParameterError, UsvplanError, UsvplanWarning
-
+from usvplan.errors import (
+    EXIT_FAILURE,
+    EXIT_USAGE,
+    ParameterError,
+    UsvplanError,
+    UsvplanWarning,
+)
 
 
 def _show_warning(message: Warning | str, category: type[Warning], *args: object, **kwargs: object) -> None:

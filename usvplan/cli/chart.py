@@ -9,8 +9,8 @@ from typing import Annotated
 
 import typer
 
-from usvplan.cli.app import app
 from usvplan.cli import options as o
+from usvplan.cli.app import app
 from usvplan.cli.messages import Messages
 from usvplan.io.atomic import OutputSet
 from usvplan.io.gridfile import write_grid_png, write_grid_tiff

@@ -29,9 +29,8 @@ from usvplan.params import (
     EncOptions,
     GridParams,
     RasterOptions,
-    require_non_negative,
-    require_positive,
 )
+from usvplan.sensor import SensorParams
 
 CHARTS = "Chart options"
 GRID = "Grid options"
@@ -302,9 +301,10 @@ class WorldOptions:
 
     def grid(self) -> GridParams:
         """Grid parameters; the margin is at least sensor range + safety (its default)."""
-        floor = require_positive(self.sensor_range, "range_m") + require_non_negative(self.safety, "safety_m")
+        # The sensor's range is checked where it is built; safety by WorldRequest, the margin by GridParams.
+        floor = SensorParams(range_m=self.sensor_range).range_m + self.safety
         margin = self.margin
-        if margin is not None and math.isfinite(margin) and margin < floor:
+        if margin is not None and math.isfinite(margin) and math.isfinite(floor) and margin < floor:
             raise ParameterError(
                 "margin_m",
                 f"{margin:g} is less than {{}} + {{}} ({floor:g} m): the vehicle going round an obstacle near "

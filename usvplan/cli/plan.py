@@ -21,8 +21,8 @@ import typer
 from shapely.geometry import Point
 
 from usvplan.avoid import PLANNERS
-from usvplan.cli.app import app, echo_err
 from usvplan.cli import options as o
+from usvplan.cli.app import app, echo_err
 from usvplan.cli.messages import Messages
 from usvplan.crs import WGS84, grid_bearing_of_true_north, to_crs
 from usvplan.errors import EXIT_COVERAGE, ParameterError, UsvplanWarning

@@ -22,9 +22,16 @@ from shapely.geometry import GeometryCollection, box
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.chart import VectorChart
-from usvplan.errors import FileInputError
 from usvplan.crs import to_crs, to_crs_many
-from usvplan.io.vector import BBox, Layer, bbox_in, list_vector_layers, make_polygonal_valid, read_layer
+from usvplan.errors import FileInputError
+from usvplan.io.vector import (
+    BBox,
+    Layer,
+    bbox_in,
+    list_vector_layers,
+    make_polygonal_valid,
+    read_layer,
+)
 from usvplan.params import EncOptions
 
 DEPTH_LAYERS = ("DEPARE", "DRGARE")

@@ -13,12 +13,12 @@ from pyproj import CRS
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.chart import Chart
-from usvplan.io.charts import read_charts
 from usvplan.crs import parse_crs, utm_crs_for
-from usvplan.io.vector import AreaInput, read_area
-from usvplan.params import ChartOptions, GridParams, require_non_negative
 from usvplan.errors import AreaOnLandError, FileInputError
 from usvplan.grid.spec import GridSpec, grid_spec_for
+from usvplan.io.charts import read_charts
+from usvplan.io.vector import AreaInput, read_area
+from usvplan.params import ChartOptions, GridParams, require_non_negative
 from usvplan.world import GridWorld, build_world
 
 
@@ -53,6 +53,9 @@ class WorldRequest:
     crs: str | None = None
     area_crs: str | None = None
 
+    def __post_init__(self) -> None:
+        require_non_negative(self.safety_m, "safety_m")
+
 
 @dataclass(frozen=True, eq=False)
 class LoadedWorld:
@@ -76,7 +79,7 @@ def local_crs_for(area: AreaInput, crs: str | None) -> CRS:
 
 def load_world(req: WorldRequest) -> LoadedWorld:
     """Read the area and charts and build the grid world."""
-    safety = require_non_negative(req.safety_m, "--safety")
+    safety = req.safety_m
     area_input = read_area(req.area, area_crs=req.area_crs)
     crs = local_crs_for(area_input, req.crs)
     area_local = area_input.to(crs)

@@ -28,13 +28,13 @@ from shapely.geometry import LineString, Point
 from shapely.geometry.base import BaseGeometry
 
 from usvplan import __version__
-from usvplan.io.atomic import OutputSet
-from usvplan.io.mapplot import write_map
-from usvplan.io.report_md import write_report_md
-from usvplan.errors import ParameterError
 from usvplan.crs import WGS84, crs_label, to_crs, transformer
+from usvplan.errors import ParameterError
+from usvplan.io.atomic import OutputSet
 from usvplan.io.geojson import STYLE, dumps, feature_collection
 from usvplan.io.gpx import GpxPlan, GpxWaypoint, write_gpx
+from usvplan.io.mapplot import write_map
+from usvplan.io.report_md import write_report_md
 from usvplan.mission import Mission
 from usvplan.report import Report, RunInfo, build_report, rounded
 

@@ -32,11 +32,9 @@ from usvplan import binarize
 from usvplan.chart import NODATA, OBSTACLE, RasterChart
 from usvplan.crs import WGS84, to_crs
 from usvplan.errors import FileInputError, UsvplanWarning
-from usvplan.geometry import Mask
+from usvplan.geometry import BBox, Mask
 from usvplan.grid.spec import GridSpec
 from usvplan.params import RasterOptions
-
-BBox = tuple[float, float, float, float]
 
 
 def open_raster(path: str) -> rasterio.DatasetReader:

@@ -24,11 +24,11 @@ from shapely.geometry import GeometryCollection, LineString, MultiPolygon, Polyg
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.chart import VectorChart
-from usvplan.errors import FileInputError, UsvplanWarning
 from usvplan.crs import parse_crs, to_crs, to_crs_many
+from usvplan.errors import FileInputError, UsvplanWarning
+from usvplan.geometry import BBox
 
 Source = str | os.PathLike[str]
-BBox = tuple[float, float, float, float]
 
 
 def check_readable(path: Source) -> str:
