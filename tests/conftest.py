@@ -17,10 +17,10 @@ from shapely.geometry import GeometryCollection, box
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.chart import VectorChart
+from usvplan.grid.spec import grid_spec_for
 from usvplan.io.inputs import LoadedWorld, WorldRequest, load_world
 from usvplan.params import GridParams
-from usvplan.grid.spec import grid_spec_for
-from usvplan.world import GridWorld, build_world
+from usvplan.world import Clearance, GridWorld, build_world
 
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLE = ROOT / "sample_data"
@@ -101,9 +101,10 @@ def tiny_world() -> WorldFactory:
         resolution: float = 1.0,
         margin: float = 10.0,
         safety: float = 2.0,
+        clearance: Clearance = "cells",
     ) -> GridWorld:
         chart = vector_chart(obstacles, walls, coverage, lines_enclose_land)
         spec = grid_spec_for(area, GridParams(resolution_m=resolution, margin_m=margin), LOCAL_CRS)
-        return build_world(area, [chart], spec, safety)
+        return build_world(area, [chart], spec, safety, clearance=clearance)
 
     return make

@@ -8,7 +8,12 @@ import numpy as np
 import pytest
 from pyproj import CRS
 
-from usvplan.avoid.decision import BorderLengths, decide_mode, measure_borders, observation_point
+from usvplan.avoid.decision import (
+    BorderLengths,
+    decide_mode,
+    measure_borders,
+    observation_point,
+)
 from usvplan.grid.follow import Hit, MLine
 from usvplan.grid.spec import GridSpec
 from usvplan.sensor import RangeSensor, SensorParams

@@ -32,7 +32,8 @@ CHART = ROOT / "sample_data/dalian/dalian_bay_gshhs_f.gpkg"
 AREA = ROOT / "sample_data/dalian/dalian_bay_search.geojson"
 GOLDEN_GEOJSON = GOLDEN / "plan_dalian_bay_bug2.geojson"
 GOLDEN_GPX = GOLDEN / "plan_dalian_bay_bug2.gpx"
-BASE = [AREA, "--chart", CHART, "--spacing", "283", "--planner", "bug2"]
+# Whole-area lanes and the classic Bug2: the run the output formats were first pinned on, with bypasses in it.
+BASE = [AREA, "--chart", CHART, "--spacing", "283", "--planner", "bug2", "--sweep", "lanes"]
 GEOD = Geod(ellps="WGS84")
 UTM51N = CRS.from_epsg(32651)
 TO_UTM = Transformer.from_crs(CRS.from_epsg(4326), UTM51N, always_xy=True)

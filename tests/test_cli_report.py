@@ -65,7 +65,8 @@ def test_report_md_golden(sample: Path, tmp_path: Path) -> None:
 
 
 def test_min_coverage_exit_code(sample: Path, tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
-    args = annapolis(sample) + ["--no-fill", "--no-map", "-q"]
+    # Whole-area lanes without gap-filling leave water unsearched behind the piers.
+    args = annapolis(sample) + ["--no-fill", "--no-map", "-q", "--sweep", "lanes"]
     assert main(args + ["--out", str(tmp_path / "a"), "--min-coverage", "99.5"]) == 3
     err = capsys.readouterr().err
     assert "below --min-coverage 99.5" in err
@@ -77,7 +78,7 @@ def test_min_coverage_exit_code(sample: Path, tmp_path: Path, capsys) -> None:  
 
 
 def test_missed_areas_are_features_when_not_filled(sample: Path, tmp_path: Path) -> None:
-    assert main(annapolis(sample) + ["--no-fill", "--no-map", "-q", "--out", str(tmp_path)]) == 0
+    assert main(annapolis(sample) + ["--no-fill", "--no-map", "-q", "--sweep", "lanes", "--out", str(tmp_path)]) == 0
     rep = json.loads((tmp_path / "report.json").read_text())
     fc = json.loads((tmp_path / "route.geojson").read_text())
     missed = [f for f in fc["features"] if f["properties"]["kind"] == "missed_area"]
@@ -99,7 +100,7 @@ def test_footprint_disk_covers_more(sample: Path, tmp_path: Path) -> None:
 def test_quiet_and_verbose(sample: Path, tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
     assert main(bay(sample) + ["--out", str(tmp_path / "q"), "-q", "--no-map"]) == 0
     assert capsys.readouterr().err == ""
-    assert main(bay(sample) + ["--out", str(tmp_path / "v"), "-v", "--no-map"]) == 0
+    assert main(bay(sample) + ["--out", str(tmp_path / "v"), "-v", "--no-map", "--sweep", "lanes"]) == 0
     err = capsys.readouterr().err
     assert "simulate:" in err and "obstacle at" in err and "coverage" in err
 

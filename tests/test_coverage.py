@@ -14,7 +14,14 @@ from scipy import ndimage
 from shapely.geometry import LineString, box
 
 from usvplan.cli import main
-from usvplan.coverage import Coverage, CoverageMeter, measure, pod_inverse_cube, pod_random, searched_mask
+from usvplan.coverage import (
+    Coverage,
+    CoverageMeter,
+    measure,
+    pod_inverse_cube,
+    pod_random,
+    searched_mask,
+)
 from usvplan.io.inputs import WorldRequest, load_world
 from usvplan.params import ChartOptions, EncOptions, GridParams
 from usvplan.pipeline import MissionParams, plan_mission
@@ -156,9 +163,10 @@ def test_gap_filling_searches_what_the_pattern_missed(sample: Path) -> None:
         WorldRequest(area=str(sample / "areas/annapolis_search.geojson"), charts=(str(data_path("enc/US5MD1MC/US5MD1MC.000")),),
                      chart_options=ChartOptions(enc=EncOptions(min_depth_m=0.5)), grid=GridParams(10, 220))
     )
-    params = MissionParams(sweep=SweepParams(spacing_m=283.0))
+    # Whole-area lanes: what the avoider's bypasses leave is filled after the simulation.
+    params = MissionParams(sweep=SweepParams(spacing_m=283.0, layout="lanes"))
     filled = plan_mission(lw.world, lw.area_local, params)
-    plain = plan_mission(lw.world, lw.area_local, MissionParams(sweep=SweepParams(spacing_m=283.0), fill=False))
+    plain = plan_mission(lw.world, lw.area_local, MissionParams(sweep=SweepParams(spacing_m=283.0, layout="lanes"), fill=False))
     assert plain.coverage.percent < 99.0 < filled.coverage.percent
     assert filled.fill.before is not None
     assert filled.fill.before.percent == pytest.approx(plain.coverage.percent)

@@ -7,8 +7,8 @@ from pyproj import CRS
 from shapely.geometry import LineString, Point, box
 
 from usvplan.cli.options import option_name
-from usvplan.errors import ParameterError
 from usvplan.crs import WGS84, crs_label, parse_crs, to_crs, utm_crs_for
+from usvplan.errors import ParameterError
 
 
 @pytest.mark.parametrize(

@@ -9,7 +9,15 @@ import pytest
 from pyproj import CRS
 
 from usvplan.errors import SimulationFault
-from usvplan.grid.follow import EAST, FollowGrid, Hit, MLine, first_block, follow, follow_turning_back
+from usvplan.grid.follow import (
+    EAST,
+    FollowGrid,
+    Hit,
+    MLine,
+    first_block,
+    follow,
+    follow_turning_back,
+)
 from usvplan.grid.spec import GridSpec
 
 

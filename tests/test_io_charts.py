@@ -19,8 +19,8 @@ from shapely.geometry import Point, box
 
 from usvplan.binarize import NOAA_LAND_COLORS
 from usvplan.chart import RasterChart, VectorChart
-from usvplan.errors import FileInputError, UsvplanWarning
 from usvplan.crs import WGS84, to_crs
+from usvplan.errors import FileInputError, UsvplanWarning
 from usvplan.io.inputs import LoadedWorld, WorldRequest, load_world
 from usvplan.io.vector import read_area
 from usvplan.params import ChartOptions, EncOptions, GridParams, RasterOptions

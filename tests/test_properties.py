@@ -24,12 +24,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import GeometryCollection, LineString, Point, Polygon, box
 
-from usvplan.grid.follow import MLine
 from usvplan.errors import UsvplanError
+from usvplan.grid.follow import MLine
 from usvplan.grid.line import segment_cells
+from usvplan.params import Vehicle
 from usvplan.pipeline import MissionParams, plan_mission, true_world
 from usvplan.sensor import SensorParams
-from usvplan.params import Vehicle
 from usvplan.sweep import SweepParams
 
 from .conftest import LOCAL_CRS, vector_chart
@@ -82,7 +82,7 @@ def worlds(draw):  # type: ignore[no-untyped-def]
     return islands, unknown
 
 
-def _mission(islands, unknown, planner):  # type: ignore[no-untyped-def]
+def _mission(islands, unknown, planner, layout):  # type: ignore[no-untyped-def]
     from usvplan.grid.spec import grid_spec_for
     from usvplan.params import GridParams
     from usvplan.world import build_world
@@ -91,7 +91,7 @@ def _mission(islands, unknown, planner):  # type: ignore[no-untyped-def]
     spec = grid_spec_for(AREA, GridParams(resolution_m=RES, margin_m=SENSOR + SAFETY), LOCAL_CRS)
     world = build_world(AREA, [chart], spec, SAFETY)
     params = MissionParams(
-        sweep=SweepParams(spacing_m=SPACING, angle_deg=90.0),
+        sweep=SweepParams(spacing_m=SPACING, angle_deg=90.0, layout=layout),
         sensor=SensorParams(range_m=SENSOR),
         vehicle=Vehicle(speed_kn=4.0, turn_rate_deg_s=20.0),
         planner=planner,
@@ -100,13 +100,13 @@ def _mission(islands, unknown, planner):  # type: ignore[no-untyped-def]
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-@given(worlds())
-def test_planner_invariants(world_def) -> None:  # type: ignore[no-untyped-def]
+@given(worlds(), st.sampled_from(["cells", "lanes"]))
+def test_planner_invariants(world_def, layout) -> None:  # type: ignore[no-untyped-def]
     islands, unknown = world_def
     obstacles = shapely.union_all(islands + unknown) if islands or unknown else GeometryCollection()
     for planner in PLANNERS:
         try:
-            world, m = _mission(islands, unknown, planner)
+            world, m = _mission(islands, unknown, planner, layout)
         except UsvplanError:
             # A world with no sailable lane is refused with a clear error; that
             # is termination too.
@@ -119,12 +119,17 @@ def test_planner_invariants(world_def) -> None:  # type: ignore[no-untyped-def]
             assert spec.contains_rc(r, c).all(), planner
             assert not obstacle[r, c].any(), f"{planner}: a position in an obstacle cell"
         if planner in ("expanded", "improved") and not obstacles.is_empty:
+            # Every point of a safe cell keeps the safety distance: so does the route, on the true geometry.
             for route in (m.raw.route.points, m.route):
                 d = shapely.distance(LineString(route), obstacles) if len(route) > 1 else math.inf
-                assert d >= SAFETY - RES - 1e-6, f"{planner}: clearance {d:.2f} m"
-        if planner == "improved":
+                assert d >= SAFETY - 1e-6, f"{planner}: clearance {d:.2f} m"
+        if layout == "cells" and planner in ("expanded", "improved"):
+            # The chart-aware plan goes round every charted obstacle itself: the avoider meets only unknown ones.
+            for ev in m.sim.bypasses:
+                assert unknown, f"{planner}: a charted obstacle met at {ev.hit}"
+        if planner == "improved" and layout == "lanes":
             _check_forward(m)
-        if planner != "bug2":
+        if planner != "bug2" and layout == "lanes":
             # The classic Bug2 leaves at any crossing closer to the goal and
             # may skip a stretch (the inside of a bay); the multi-mode
             # planners leave where the M-line comes out of the obstacle.

@@ -15,16 +15,22 @@ from shapely.geometry.base import BaseGeometry
 
 from usvplan.avoid import PLANNERS
 from usvplan.avoid.base import Bypass
-from usvplan.grid.follow import FollowGrid, Hit, MLine
 from usvplan.avoid.bug2 import Bug2
-from usvplan.grid.line import segment_clear
 from usvplan.crs import grid_bearing_of_true_north
+from usvplan.grid.follow import FollowGrid, Hit, MLine
+from usvplan.grid.line import segment_clear
+from usvplan.grid.spec import grid_spec_for
 from usvplan.io.inputs import LoadedWorld
 from usvplan.params import GridParams
 from usvplan.pipeline import Mission, MissionParams, plan_mission
-from usvplan.sensor import RangeSensor, SensorParams, heading_to_au, hull_to_global, sensor_to_hull
+from usvplan.sensor import (
+    RangeSensor,
+    SensorParams,
+    heading_to_au,
+    hull_to_global,
+    sensor_to_hull,
+)
 from usvplan.sweep import SweepParams
-from usvplan.grid.spec import grid_spec_for
 from usvplan.world import GridWorld
 
 from .conftest import LOCAL_CRS
@@ -45,6 +51,9 @@ def small_world(tiny_world: Callable[..., GridWorld], obstacles: list[BaseGeomet
 
 def mission(world: GridWorld, unknown: BaseGeometry | None = None, planner: str = "bug2", area: BaseGeometry = AREA,
             spacing: float = SPACING, sensor_range: float = RANGE, **sweep: Any) -> Mission:
+    # These tests are of the simulation and the avoiders meeting what lies across
+    # whole-area lanes (the paper's set-up); the chart-aware layout has its own.
+    sweep.setdefault("layout", "lanes")
     params = MissionParams(
         sweep=SweepParams(spacing_m=spacing, **sweep), sensor=SensorParams(range_m=sensor_range), planner=planner
     )

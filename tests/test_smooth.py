@@ -9,7 +9,14 @@ import pytest
 from shapely.geometry import box
 
 from usvplan.grid.follow import FollowGrid
-from usvplan.smooth import apex_radius, bezier_bernstein, cut_for_radius, de_casteljau, quadratic_bezier, smooth_spans
+from usvplan.smooth import (
+    apex_radius,
+    bezier_bernstein,
+    cut_for_radius,
+    de_casteljau,
+    quadratic_bezier,
+    smooth_spans,
+)
 
 
 def test_de_casteljau_equals_the_bernstein_sum() -> None:

@@ -15,7 +15,7 @@ from shapely.geometry.base import BaseGeometry
 from usvplan.crs import WGS84, grid_bearing_of_true_north, transformer
 from usvplan.io.inputs import LoadedWorld
 from usvplan.sweep import Lane, SweepParams, SweepPlan, parallel_track
-from usvplan.sweep.parallel import lane_offsets, min_width_bearing
+from usvplan.sweep.frame import lane_offsets, min_width_bearing
 from usvplan.world import GridWorld
 
 XY = tuple[float, float]
@@ -415,11 +415,13 @@ def test_long_peninsula_splits_the_lanes_it_crosses(tiny_world) -> None:  # type
 
 
 def test_every_lane_line_is_sailed_or_reported(tiny_world) -> None:  # type: ignore[no-untyped-def]
-    # A land bar along the 400 m lane, pierced by a 15 m channel that joins the sea on both
-    # sides: at a 5 m safety distance one 5 m cell of the channel is navigable.
-    bar = box(-20.0, 380.0, 2020.0, 420.0).difference(box(1000.0, 370.0, 1015.0, 430.0))
+    # A land bar along the 400 m lane, pierced by a 30 m channel that joins the sea on both
+    # sides: at a 5 m safety distance, kept at every point of a cell, one 5 m cell of the
+    # channel is navigable.
+    bar = box(-20.0, 380.0, 2020.0, 420.0).difference(box(1000.0, 370.0, 1030.0, 430.0))
     world = rect_world(tiny_world, [bar])
-    assert in_mask(world, world.navigable, (1007.5, 400.0))
+    assert in_mask(world, world.navigable, (1012.5, 400.0))
+    assert not in_mask(world, world.navigable, (1007.5, 400.0))
     plan = parallel_track(RECT, world, SweepParams(spacing_m=S_RECT))
     lines = {lane.line for lane in plan.lanes}
     assert lines == set(range(1, len(lane_offsets(900.0, S_RECT)) + 1))

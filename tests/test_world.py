@@ -9,11 +9,10 @@ import pytest
 from shapely.geometry import LineString, Point, Polygon, box
 from shapely.ops import split
 
-from usvplan.errors import GridTooLargeError
-from usvplan.params import GridParams
-from usvplan.errors import AreaOnLandError
+from usvplan.errors import AreaOnLandError, GridTooLargeError
 from usvplan.grid.dilate import dilate_mask
 from usvplan.grid.spec import grid_spec_for
+from usvplan.params import GridParams
 from usvplan.world import ObstacleSet
 
 from .conftest import LOCAL_CRS
@@ -37,7 +36,7 @@ def test_island_area_matches_geometry(tiny_world) -> None:  # type: ignore[no-un
 
 def test_safety_expansion_is_an_exact_disk(tiny_world) -> None:  # type: ignore[no-untyped-def]
     centre, radius, safety = (50.0, 30.0), 10.0, 4.0
-    w = tiny_world(obstacles=[Point(*centre).buffer(radius, quad_segs=64)], safety=safety, resolution=0.5)
+    w = tiny_world(obstacles=[Point(*centre).buffer(radius, quad_segs=64)], safety=safety, resolution=0.5, clearance="centres")
     x, y = centres(w)
     d_island = np.hypot(x - centre[0], y - centre[1]) - radius
     west, south, east, north = w.spec.bounds
@@ -49,6 +48,26 @@ def test_safety_expansion_is_an_exact_disk(tiny_world) -> None:  # type: ignore[
     assert np.array_equal(w.safe[decided], (clear > safety)[decided])
     assert w.safe[clear > safety + 0.05].all()
     assert not w.safe[clear < safety - 0.05].any()
+
+
+@pytest.mark.parametrize("resolution", [0.5, 2.0, 5.0])
+def test_safe_cells_keep_the_safety_distance_at_every_point(tiny_world, resolution: float) -> None:  # type: ignore[no-untyped-def]
+    # The default: a cell is safe only when all of it is farther than the safety
+    # distance from the obstacle, so any way over safe cells keeps it.
+    centre, radius, safety = (50.0, 30.0), 10.0, 4.0
+    w = tiny_world(obstacles=[Point(*centre).buffer(radius, quad_segs=64)], safety=safety, resolution=resolution)
+    x, y = centres(w)
+    half_diagonal = resolution * math.sqrt(2.0) / 2.0
+    # A disk's nearest point to a square is at most half its diagonal nearer than to its centre.
+    nearest = np.hypot(x - centre[0], y - centre[1]) - radius - half_diagonal
+    island = Point(*centre).buffer(radius, quad_segs=256)
+    rows, cols = np.nonzero(w.safe & (nearest < safety + resolution))
+    for r, c in zip(rows[:: max(1, len(rows) // 200)], cols[:: max(1, len(cols) // 200)]):
+        xs, ys = w.spec.xy(r, c)
+        cell = box(xs - resolution / 2, ys - resolution / 2, xs + resolution / 2, ys + resolution / 2)
+        assert cell.distance(island) >= safety - 1e-6
+    # ...and not much more cautious than that: half a cell's diagonal and 0.2 %.
+    assert w.safe[(nearest > safety * 1.003 + 1e-3) & (np.minimum.reduce([x - w.spec.bounds[0], w.spec.bounds[2] - x, y - w.spec.bounds[1], w.spec.bounds[3] - y]) > safety + 1e-3)].all()
 
 
 def test_distance_transform_and_buffer_agree_within_a_cell(tiny_world) -> None:  # type: ignore[no-untyped-def]

@@ -41,6 +41,7 @@ from shapely.geometry.base import BaseGeometry
 
 from usvplan.geometry import Mask, Points
 from usvplan.grid.components import EIGHT as _EIGHT
+from usvplan.grid.dilate import near
 from usvplan.world import GridWorld
 
 Footprint = Literal["swath", "disk"]
@@ -131,13 +132,18 @@ class Coverage:
     radius_m
         The footprint's radius, metres.
     reachable_water_m2
-        Water connected to the area's sea.
+        Water connected to the area's sea and within the footprint's reach
+        of where the vehicle can be: the water to search.
     covered_m2
         Reachable water within the footprint of the route.
     missed_m2
         Reachable water not searched.
     unreachable_water_m2
         Water cut off from the sea (lakes, closed basins).
+    out_of_reach_m2
+        Water connected to the sea that the vehicle cannot search: farther
+        from where it can be (keeping the safety distance) than its
+        footprint reaches (up channels narrower than twice the safety distance).
     missed_areas
         Missed patches at least ``min_missed_m2``, as polygons (metres).
     patches
@@ -157,6 +163,7 @@ class Coverage:
     covered_m2: float
     missed_m2: float
     unreachable_water_m2: float
+    out_of_reach_m2: float
     missed_areas: list[BaseGeometry]
     patches: tuple[MissedPatch, ...] = field(repr=False)
     missed_count: int
@@ -195,6 +202,11 @@ class CoverageMeter:
     min_missed_m2
         Missed patches smaller than this are counted but not listed as
         polygons; default a quarter of a footprint-wide square.
+    vehicle_water
+        Where the vehicle's centre can be (its follow grid's reachable
+        cells): water farther than the footprint's radius from it (up a
+        channel narrower than twice the safety distance) is out of its reach
+        and reported apart, not as missed.
     """
 
     def __init__(
@@ -204,6 +216,7 @@ class CoverageMeter:
         sensor_range_m: float,
         footprint: Footprint = "swath",
         min_missed_m2: float | None = None,
+        vehicle_water: Mask | None = None,
     ) -> None:
         self.world = world
         self.spacing_m = spacing_m
@@ -211,6 +224,11 @@ class CoverageMeter:
         self.footprint: Footprint = footprint
         self.radius_m = footprint_radius(footprint, spacing_m, sensor_range_m)
         self.min_missed_m2 = min_missed_m2 if min_missed_m2 is not None else self.radius_m**2 / 4.0
+        # The water to search: reachable water in the area, and, given where
+        # the vehicle can be, only what its footprint can reach from there.
+        self.target = world.searchable
+        if vehicle_water is not None:
+            self.target = world.searchable & near(vehicle_water, self.radius_m, world.spec.resolution)
         self._covered: Mask | None = None
         self._missed: Mask | None = None
         # Patch labels of the missed cells, and each label's size (cells) and
@@ -224,8 +242,8 @@ class CoverageMeter:
         """Coverage once ``route`` is sailed too (after the routes added before), metres."""
         searched = searched_mask(self.world, route, self.radius_m)
         if self._covered is None or self._missed is None:
-            covered = self.world.searchable & searched
-            missed = self.world.searchable ^ covered
+            covered = self.target & searched
+            missed = self.target ^ covered
             labels, n = ndimage.label(missed, structure=_EIGHT)
             # Sizes counted over the missed cells alone: a bincount over every
             # label of a 35 M cell grid takes a second.
@@ -291,15 +309,17 @@ class CoverageMeter:
         ]
         polys.sort(key=lambda g: (-g.area, g.centroid.x, g.centroid.y))
         water, reachable = self.world.water_cells
+        target = int(np.count_nonzero(self.target)) if self.target is not self.world.searchable else reachable
         w = sweep_width(self.footprint, self.sensor_range_m)
         c = w / self.spacing_m
         return Coverage(
             footprint=self.footprint,
             radius_m=self.radius_m,
-            reachable_water_m2=float(reachable) * cell,
+            reachable_water_m2=float(target) * cell,
             covered_m2=float(np.count_nonzero(self._covered)) * cell,
             missed_m2=float(np.count_nonzero(self._missed)) * cell,
             unreachable_water_m2=float(water - reachable) * cell,
+            out_of_reach_m2=float(reachable - target) * cell,
             missed_areas=polys,
             patches=tuple(patches),
             missed_count=len(patches),

@@ -1,8 +1,7 @@
 """Figures of a path: length, turns, duration, clearance, excursions outside the area.
 
-Also the route simplification: the simulated path, made of cell steps
-round obstacles, reduced to the turn points a chartplotter needs without
-ever letting a straight stretch cross a cell the vehicle may not enter.
+(The route simplification that never lets a straight stretch cross a cell
+the vehicle may not enter is :func:`usvplan.grid.paths.simplify_clear`.)
 """
 
 from __future__ import annotations
@@ -18,7 +17,6 @@ from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.geometry import Mask, Points, as_points
-from usvplan.grid.follow import FollowGrid
 from usvplan.grid.spec import GridSpec
 from usvplan.world import ObstacleSet
 
@@ -44,70 +42,6 @@ def course_changes_deg(points: Points) -> npt.NDArray[np.float64]:
 def turns(points: Points, threshold_deg: float = TURN_THRESHOLD_DEG) -> int:
     """Route points where the course changes by more than ``threshold_deg``."""
     return int(np.count_nonzero(course_changes_deg(points) > threshold_deg))
-
-
-def simplify_clear(points: Points, tolerance: float, grid: FollowGrid) -> Points:
-    """Douglas-Peucker that keeps every straight stretch on the grid's free cells.
-
-    A span is replaced by its chord only when no point strays more than
-    ``tolerance`` metres from it *and* every cell the chord touches is free
-    (corner cells included).
-    GEOS simplifies first (fast, blind to obstacles); every chord it keeps is
-    then checked, and the spans whose chord is not clear are simplified again
-    by :func:`_rdp_clear`, which checks as it goes.
-    """
-    n = len(points)
-    if n <= 64:
-        return _rdp_clear(points, tolerance, grid)
-    coarse = np.asarray(LineString(points).simplify(tolerance, preserve_topology=False).coords)
-    # The kept vertices are a subsequence of the input: walk to their indices.
-    idx = []
-    i = 0
-    for v in coarse:
-        while i < n and not (points[i, 0] == v[0] and points[i, 1] == v[1]):
-            i += 1
-        if i == n:
-            return _rdp_clear(points, tolerance, grid)
-        idx.append(i)
-    out = [points[idx[0]][None, :]]
-    for a, b in zip(idx[:-1], idx[1:]):
-        pa = (float(points[a, 0]), float(points[a, 1]))
-        pb = (float(points[b, 0]), float(points[b, 1]))
-        if b == a + 1 or grid.clear(pa, pb):
-            out.append(points[b][None, :])
-        else:
-            out.append(_rdp_clear(points[a : b + 1], tolerance, grid)[1:])
-    return np.concatenate(out)
-
-
-def _rdp_clear(points: Points, tolerance: float, grid: FollowGrid) -> Points:
-    """Ramer-Douglas-Peucker checking each chord against the free cells."""
-    n = len(points)
-    if n <= 2:
-        return points
-    keep = np.zeros(n, dtype=bool)
-    keep[0] = keep[-1] = True
-    stack = [(0, n - 1)]
-    while stack:
-        i, j = stack.pop()
-        if j <= i + 1:
-            continue
-        a, b = points[i], points[j]
-        seg = b - a
-        L = math.hypot(seg[0], seg[1])
-        mid = points[i + 1 : j]
-        if L < 1e-12:
-            d = np.hypot(mid[:, 0] - a[0], mid[:, 1] - a[1])
-        else:
-            d = np.abs((mid[:, 0] - a[0]) * seg[1] - (mid[:, 1] - a[1]) * seg[0]) / L
-        k = int(np.argmax(d))
-        if d[k] <= tolerance and grid.clear((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))):
-            continue
-        split = i + 1 + k
-        keep[split] = True
-        stack.append((i, split))
-        stack.append((split, j))
-    return points[keep]
 
 
 @dataclass(frozen=True)

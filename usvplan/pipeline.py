@@ -32,12 +32,13 @@ from shapely.geometry import GeometryCollection, LineString
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.avoid import SMOOTHED, AvoidContext, Avoider, make_avoider
-from usvplan.coverage import Coverage, CoverageMeter
+from usvplan.coverage import Coverage, CoverageMeter, footprint_radius
 from usvplan.fill import gap_targets
 from usvplan.geometry import XY, Mask, Points, as_points, bearing_deg
 from usvplan.grid.dilate import edge_band
 from usvplan.grid.follow import FollowGrid
-from usvplan.metrics import clearance, excursion, simplify_clear, smoothness, turns
+from usvplan.grid.paths import PathFinder, simplify_clear
+from usvplan.metrics import clearance, excursion, smoothness, turns
 from usvplan.mission import (
     GapFill,
     Measured,
@@ -49,13 +50,16 @@ from usvplan.mission import (
 from usvplan.sensor import RangeSensor
 from usvplan.sim import SimResult, SimWorld, make_sim_world, sail_on, simulate
 from usvplan.smooth import SmoothStats, smooth_spans
-from usvplan.sweep import Lane, Leg, SweepPlan, parallel_track
+from usvplan.sweep import Lane, Leg, SweepPlan, lay
 from usvplan.timing import StageTimes
 from usvplan.world import GridWorld, ObstacleSet
 
 __all__ = ["Mission", "MissionParams", "plan_mission", "sail_line", "true_world"]
 
 Progress = Callable[[str, int, int], None]
+
+#: Coverage the smoothed corners may lose against the chart-aware plan's own measure, percentage points.
+SMOOTHING_LOSS_PCT = 0.5
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,7 +100,7 @@ def true_world(world: GridWorld, unknown: BaseGeometry | None, sensor_range_m: f
     safe = world.safe.copy()
     near = world.obstacles.within(spec, sensor_range_m) | edge_band(spec, sensor_range_m)
     if parts:
-        safe &= ~unknown_set.within(spec, world.safety_m) & ~unknown_cells
+        safe &= ~unknown_set.within(spec, world.safety_m, whole_cells=world.clearance == "cells") & ~unknown_cells
         near |= unknown_set.within(spec, sensor_range_m)
     return TrueWorld(obstacle=obstacle, safe=safe, near=near, unknown=unknown_set)
 
@@ -163,22 +167,28 @@ def plan_mission(
     """
     times = StageTimes()
     with times.stage("sweep"):
-        plan = plan if plan is not None else parallel_track(area, world, params.sweep)
+        radius = footprint_radius(params.footprint, params.sweep.spacing_m, params.sensor.range_m)
+        plan = plan if plan is not None else lay(area, world, params.sweep, radius)
     with times.stage("true_world"):
         avoider, sw = vehicle_world(world, true_world(world, unknown, params.sensor.range_m), params)
     with times.stage("simulate"):
         sim = simulate(plan, sw, avoider, None if progress is None else (lambda d, n: progress("simulating", d, n)))
     with times.stage("route"):
         raw = route_of(sim, sw.grid)
-    smoother = _Smoother(sw.grid, params.aimed_turn_radius_m, params.smooth and params.planner in SMOOTHED)
+    smoother = _Smoother(sw.grid, params.aimed_turn_radius_m, params.smooth and params.planner in SMOOTHED, plan.layout == "cells")
     with times.stage("smooth"):
         final = smoother.smooth(raw)
     with times.stage("coverage"):
-        meter = CoverageMeter(world, params.sweep.spacing_m, params.sensor.range_m, params.footprint, params.min_missed_m2)
+        meter = CoverageMeter(
+            world, params.sweep.spacing_m, params.sensor.range_m, params.footprint, params.min_missed_m2, vehicle_water=sw.reachable
+        )
         cov = meter.add(final.points)
     fill = GapFill()
     with times.stage("fill"):
-        filled = fill_gaps(world, sw, avoider, meter, cov, sim, smoother) if params.fill and cov.missed_count else None
+        planned = plan.layout == "cells"
+        filled = None
+        if params.fill and cov.missed_count and not _as_planned(plan, cov):
+            filled = fill_gaps(world, sw, avoider, meter, cov, sim, smoother, planned)
     if filled is not None:
         sim, raw, final = filled.sim, raw.extend(filled.raw), final.extend(filled.final)
         with times.stage("coverage"):
@@ -210,17 +220,18 @@ def plan_mission(
 class _Smoother:
     """Smooths the routes of one mission, adding up what it did."""
 
-    def __init__(self, grid: FollowGrid, radius_m: float, enabled: bool) -> None:
+    def __init__(self, grid: FollowGrid, radius_m: float, enabled: bool, every_corner: bool = False) -> None:
         self.grid = grid
         self.radius_m = radius_m
         self.enabled = enabled
+        self.every_corner = every_corner
         self.stats: SmoothStats | None = None
 
     def smooth(self, route: Route) -> Route:
         """``route`` with its bypasses smoothed (unchanged when smoothing is off)."""
         if not self.enabled:
             return route
-        points, spans, more = smooth_spans(route.points, list(route.spans), self.grid, self.radius_m)
+        points, spans, more = smooth_spans(route.points, list(route.spans), self.grid, self.radius_m, self.every_corner)
         self.stats = more if self.stats is None else self.stats.merged(more)
         return Route(points, tuple(spans))
 
@@ -236,17 +247,52 @@ class Filled:
 
 
 def fill_gaps(
-    world: GridWorld, sw: SimWorld, avoider: Avoider, meter: CoverageMeter, cov: Coverage, sim: SimResult, smoother: _Smoother
+    world: GridWorld,
+    sw: SimWorld,
+    avoider: Avoider,
+    meter: CoverageMeter,
+    cov: Coverage,
+    sim: SimResult,
+    smoother: _Smoother,
+    planned: bool = False,
 ) -> Filled | None:
-    """Sail on from the end of ``sim`` to points in the patches ``cov`` missed; ``None`` when there are none to sail to."""
+    """Sail on from the end of ``sim`` to points in the patches ``cov`` missed; ``None`` when there are none to sail to.
+
+    With ``planned`` (the chart-aware layout) each point is reached by the
+    shortest way through the water the vehicle can sail, so the avoider
+    only meets what the chart does not show; else by a straight transit,
+    the avoider going round whatever lies across it.
+    """
     end = sim.path[-1]
     points = gap_targets(world, sw.reachable, cov.patches, meter.radius_m, meter.min_missed_m2, end)
     if not points:
         return None
     before = len(sim.path), len(sim.bypass_spans)
-    sim = sail_on(sim, sw, avoider, points)
+    waypoints = _planned_ways(sw, end, points) if planned else points
+    sim = sail_on(sim, sw, avoider, waypoints)
     raw = route_of(sim.since(*before), sw.grid)
     return Filled(sim=sim, raw=raw, final=smoother.smooth(raw), points=points)
+
+
+def _as_planned(plan: SweepPlan, cov: Coverage) -> bool:
+    """Whether the sailed route searched what the chart-aware plan meant to (it already visits the gaps it leaves).
+
+    Gap-filling after the simulation is then for what the plan could not
+    know: obstacles met that sent the vehicle elsewhere.
+    """
+    return plan.planned_coverage_pct is not None and cov.percent >= plan.planned_coverage_pct - SMOOTHING_LOSS_PCT
+
+
+def _planned_ways(sw: SimWorld, start: XY, points: list[XY]) -> list[XY]:
+    """The waypoints of the shortest ways from ``start`` through ``points`` in turn, over the vehicle's free cells."""
+    finder = PathFinder(sw.grid)
+    out: list[XY] = []
+    pos = start
+    for p in points:
+        way = finder.path(pos, p)
+        out += [(float(x), float(y)) for x, y in way[1:]] if way is not None else [p]
+        pos = p
+    return out
 
 
 def measure_route(

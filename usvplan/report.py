@@ -24,7 +24,8 @@ from pyproj import CRS
 from usvplan import __version__
 from usvplan.coverage import Coverage
 from usvplan.crs import WGS84, crs_label, transformer
-from usvplan.geometry import XY
+from usvplan.geometry import XY, as_points
+from usvplan.metrics import course_changes_deg
 from usvplan.mission import Mission, PathMetrics
 from usvplan.world import WaterFigures
 
@@ -103,6 +104,26 @@ class PathSection(PathFigures):
     gpx_route_points: int
     gpx_routes: int
     gpx_route_names: list[str]
+    lower_bound_m: float | None
+    efficiency: float | None
+    transit_length_m: float | None
+    coast_pass_length_m: float | None
+
+
+@dataclass(frozen=True)
+class Cells:
+    """The chart-aware layout: its boustrophedon blocks and what its planned legs add up to."""
+
+    layout: str
+    count: int
+    lanes: int
+    lane_length_m: float | None
+    detour_length_m: float | None
+    turn_length_m: float | None
+    transit_length_m: float | None
+    gap_visit_length_m: float | None
+    tour_estimate_m: float | None
+    planned_coverage_percent: float | None
 
 
 @dataclass(frozen=True)
@@ -185,6 +206,7 @@ class CoverageFigures:
     covered_m2: float | None
     missed_m2: float | None
     unreachable_water_m2: float | None
+    out_of_reach_m2: float | None
     missed_areas: MissedAreas
 
 
@@ -243,6 +265,7 @@ class Report:
     turning: Turning
     before_smoothing: RouteFigures | None
     lanes: Lanes
+    cells: Cells
     coverage: CoverageSection
     bypasses: list[BypassNote]
     warnings: list[str]
@@ -300,6 +323,8 @@ def build_report(mission: Mission, info: RunInfo, runtime_s: float, route_names:
     m = mission
     pos = _Positions(info.crs)
     final = _route_figures(m.metrics, pos)
+    bound = m.coverage.reachable_water_m2 / m.plan.spacing_m
+    kinds = m.plan.length_by_kind()
     path = PathSection(
         **_fields(final.path),
         speed_m_s=rounded(m.params.vehicle.speed_m_s, 4),
@@ -307,6 +332,10 @@ def build_report(mission: Mission, info: RunInfo, runtime_s: float, route_names:
         gpx_route_points=int(len(m.gpx_route)),
         gpx_routes=len(route_names),
         gpx_route_names=_abridged(list(route_names)),
+        lower_bound_m=rounded(bound),
+        efficiency=rounded(bound / m.metrics.length_m, 4) if m.metrics.length_m > 0 else None,
+        transit_length_m=rounded(kinds.get("transit", 0.0)),
+        coast_pass_length_m=rounded(kinds.get("fill", 0.0)),
     )
     return Report(
         usvplan=__version__,
@@ -320,6 +349,7 @@ def build_report(mission: Mission, info: RunInfo, runtime_s: float, route_names:
         turning=_turning(m, final.smoothness),
         before_smoothing=_route_figures(m.raw.metrics, pos) if m.smoothing is not None else None,
         lanes=_lanes(m),
+        cells=_cells(m),
         coverage=coverage_section(m.coverage, m.fill.before, len(m.fill.points)),
         bypasses=_bypasses(m, pos),
         warnings=list(info.warnings),
@@ -356,8 +386,14 @@ def _turning(m: Mission, sm: SmoothnessFigures) -> Turning:
         corners_smoothed=st.corners if st is not None else 0,
         corners_relaxed=st.relaxed if st is not None else 0,
         corners_sharp=st.sharp if st is not None else 0,
-        max_turn_deg=rounded(180.0 - sm.corner_angle_min_deg, 3) if sm.corner_angle_min_deg is not None else None,
+        max_turn_deg=_sharpest(m),
     )
+
+
+def _sharpest(m: Mission) -> float | None:
+    """The largest change of course at any point of the route, degrees."""
+    changes = course_changes_deg(as_points(m.route))
+    return rounded(float(changes.max()), 3) if len(changes) else None
 
 
 def _lanes(m: Mission) -> Lanes:
@@ -372,6 +408,23 @@ def _lanes(m: Mission) -> Lanes:
             LegNote(r.index, r.kind, r.lane, r.status, r.reason) for r in m.sim.legs if r.status != "sailed"
         ],
         planned_length_m=rounded(sum(lane.length_m for lane in plan.lanes)),
+    )
+
+
+def _cells(m: Mission) -> Cells:
+    plan = m.plan
+    kinds = plan.length_by_kind()
+    return Cells(
+        layout=plan.layout,
+        count=plan.cells,
+        lanes=len(plan.sailed_lanes),
+        lane_length_m=rounded(kinds.get("lane", 0.0)),
+        detour_length_m=rounded(kinds.get("detour", 0.0)),
+        turn_length_m=rounded(kinds.get("turn", 0.0)),
+        transit_length_m=rounded(kinds.get("transit", 0.0)),
+        gap_visit_length_m=rounded(kinds.get("fill", 0.0)),
+        tour_estimate_m=rounded(plan.tour_estimate_m) if plan.tour_estimate_m is not None else None,
+        planned_coverage_percent=rounded(plan.planned_coverage_pct, 3) if plan.planned_coverage_pct is not None else None,
     )
 
 
@@ -405,6 +458,7 @@ def _coverage_figures(c: Coverage) -> CoverageFigures:
         covered_m2=rounded(c.covered_m2),
         missed_m2=rounded(c.missed_m2),
         unreachable_water_m2=rounded(c.unreachable_water_m2),
+        out_of_reach_m2=rounded(c.out_of_reach_m2),
         missed_areas=MissedAreas(c.missed_count, rounded(c.missed_largest_m2), c.missed_count_all),
     )
 

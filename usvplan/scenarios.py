@@ -121,7 +121,8 @@ def _world(name: str, obstacle: Polygon, bounds: tuple[float, float, float, floa
         extent=obstacle.bounds,
         description=f"the paper's {name} obstacle, rebuilt",
     )
-    return build_world(area, [chart], spec, SAFETY)
+    # The paper's figures are measured at grid nodes: the safety distance at cell centres.
+    return build_world(area, [chart], spec, SAFETY, clearance="centres")
 
 
 def mode1() -> PaperWorld:

@@ -34,7 +34,7 @@ from usvplan.grid.components import ObstacleLabels, component_in
 from usvplan.grid.follow import FollowGrid, Hit, MLine, first_block, into_cell
 from usvplan.grid.line import reentry, segment_cells
 from usvplan.sensor import RangeSensor
-from usvplan.sweep.base import Leg, SweepPlan
+from usvplan.sweep.base import Leg, LegKind, SweepPlan
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,7 +100,7 @@ class LegRecord:
     index
         Leg index in the pattern.
     kind
-        ``"lane"`` or ``"transit"``.
+        What the leg is for (:data:`usvplan.sweep.base.LegKind`).
     lane
         Lane number, for lanes.
     status
@@ -111,7 +111,7 @@ class LegRecord:
     """
 
     index: int
-    kind: Literal["lane", "transit"]
+    kind: LegKind
     lane: int | None
     status: Literal["sailed", "partial", "skipped", "stopped"]
     reason: str | None = None
@@ -226,7 +226,7 @@ def simulate(
     if first_lane is None:
         raise PlanningError("no lane of the pattern lies in water the vehicle can reach")
     start: XY
-    if legs[0].kind == "transit" and _in_reachable(sw, legs[0].start):
+    if legs[0].kind != "lane" and _in_reachable(sw, legs[0].start):
         start = legs[0].start
     else:
         span = spans[first_lane]
@@ -265,9 +265,9 @@ def simulate(
             else:
                 records.append(LegRecord(k, "lane", leg.lane, "sailed"))
         else:
-            target = _transit_target(legs, spans, k)
+            target = _leg_target(sw, legs, spans, k)
             if target is None:
-                records.append(LegRecord(k, "transit", None, "skipped", "no reachable lane follows"))
+                records.append(LegRecord(k, leg.kind, None, "skipped", "no reachable lane follows"))
                 continue
             nxt_lane = next((j for j in range(k + 1, len(legs)) if legs[j].kind == "lane" and spans.get(j) is not None), None)
             lane_bearing = None
@@ -275,9 +275,26 @@ def simulate(
                 span2 = spans[nxt_lane]
                 assert span2 is not None
                 lane_bearing = bearing_deg(span2[0], span2[1])
-            status, pos = _sail(sw, avoider, MLine(pos, target), pos, k, None, path, bypass_spans, events, lane_bearing)
-            records.append(LegRecord(k, "transit", None, "sailed" if status is None else "stopped", status))
+            status, pos = _sail(sw, avoider, MLine(pos, target), pos, k, leg.lane, path, bypass_spans, events, lane_bearing)
+            records.append(LegRecord(k, leg.kind, leg.lane, "sailed" if status is None else "stopped", status))
     return SimResult(path=path, bypass_spans=bypass_spans, bypasses=events, legs=records, start=start)
+
+
+def _leg_target(sw: SimWorld, legs: list[Leg], spans: dict[int, tuple[XY, XY] | None], k: int) -> XY | None:
+    """Where a leg that is not a lane should end; ``None`` when nothing reachable follows.
+
+    A leg leading to a lane's start ends where the vehicle can take that
+    lane up (or the next lane it can). Any other (a transit's waypoint, a
+    turn, a detour) ends at its own end, or, when that cannot be reached
+    (an unknown obstacle lies on it), where the next reachable lane begins.
+    """
+    leg = legs[k]
+    nxt = legs[k + 1] if k + 1 < len(legs) else None
+    if nxt is not None and nxt.kind == "lane" and math.dist(leg.end, nxt.start) < 1e-6:
+        return _transit_target(legs, spans, k)
+    if _in_reachable(sw, leg.end):
+        return leg.end
+    return _transit_target(legs, spans, k)
 
 
 def _transit_target(legs: list[Leg], spans: dict[int, tuple[XY, XY] | None], k: int) -> XY | None:

@@ -37,6 +37,10 @@ DEG_PER_SAMPLE = 7.5
 #: Corners turning less than this are left as they are: a curve would add
 #: points and change nothing a vehicle could follow.
 MIN_TURN_DEG = 3.0
+#: Corners turning more than this get an arc of the turning radius where it fits (a quadratic would be too tight)...
+FILLET_DEG = 60.0
+#: ...and those turning this much or more, a U-turn where it does not.
+REVERSAL_DEG = 150.0
 
 
 def bernstein(n: int, i: int, k: npt.ArrayLike) -> npt.NDArray[np.float64]:
@@ -142,11 +146,16 @@ class _Tally:
         return SmoothStats(corners=self.corners, relaxed=self.relaxed, sharp=self.sharp, min_radius_m=self.min_radius_m)
 
 
-def _corner_curve(prev: XY, p: XY, v: XY, q: XY, grid: FollowGrid, radius_m: float, tally: _Tally) -> list[XY] | None:
+def _corner_curve(
+    prev: XY, p: XY, v: XY, q: XY, grid: FollowGrid, radius_m: float, tally: _Tally, arcs: bool = False
+) -> list[XY] | None:
     """The curve replacing corner ``v`` (between ``p`` and ``q``), or ``None`` to leave it as it is.
 
     ``prev`` is the last point already in the smoothed route: the curve must
-    join it, and the next point, over free cells.
+    join it, and the next point, over free cells. With ``arcs`` (a corner of
+    the planned pattern, not of a bypass), a wide corner is turned on an arc
+    of the radius, or a U-turn, where one is clear; else, and for bypasses
+    always, on the paper's quadratic Bezier curve.
     """
     l1, l2 = math.dist(p, v), math.dist(v, q)
     if l1 < 1e-9 or l2 < 1e-9:
@@ -157,6 +166,14 @@ def _corner_curve(prev: XY, p: XY, v: XY, q: XY, grid: FollowGrid, radius_m: flo
     if turn < math.radians(MIN_TURN_DEG):
         return None
     tally.corners += 1
+    if arcs and turn > math.radians(FILLET_DEG):
+        # A quadratic turns a wide corner far tighter than its cut: an arc of the radius does it.
+        arc = _fillet(prev, v, q, u1, u2, turn, l1, l2, grid, radius_m)
+        if arc is None and turn >= math.radians(REVERSAL_DEG):
+            arc = _reversal(prev, v, q, u1, grid, radius_m)
+        if arc is not None:
+            tally.min_radius_m = min(tally.min_radius_m, max(radius_m, grid.spec.resolution))
+            return arc
     cut = min(0.5 * l1, 0.5 * l2, max(cut_for_radius(radius_m, turn), grid.spec.resolution))
     n = max(2, int(math.ceil(math.degrees(turn) / DEG_PER_SAMPLE)) + 1)
     for attempt in range(4):
@@ -172,10 +189,57 @@ def _corner_curve(prev: XY, p: XY, v: XY, q: XY, grid: FollowGrid, radius_m: flo
     return None
 
 
+def _clear_chain(grid: FollowGrid, chain: list[XY]) -> bool:
+    return all(grid.clear(chain[j], chain[j + 1]) for j in range(len(chain) - 1))
+
+
+def _fillet(
+    prev: XY, v: XY, q: XY, u1: XY, u2: XY, turn: float, l1: float, l2: float, grid: FollowGrid, radius_m: float
+) -> list[XY] | None:
+    """The arc of the turning radius tangent to both legs of corner ``v``, when it fits on them and is clear."""
+    r = max(radius_m, grid.spec.resolution)
+    t = r * math.tan(turn / 2.0)
+    # The incoming leg may be partly used by the curve before: the arc begins on what is left of it.
+    if t > min(0.5 * l1, math.dist(prev, v)) or t > 0.5 * l2:
+        return None
+    side = 1.0 if u1[0] * u2[1] - u1[1] * u2[0] > 0 else -1.0  # +1: the corner turns to port
+    ax, ay = v[0] - t * u1[0], v[1] - t * u1[1]
+    cx, cy = ax - side * r * u1[1], ay + side * r * u1[0]
+    a0 = math.atan2(ay - cy, ax - cx)
+    n = max(2, int(math.ceil(math.degrees(turn) / DEG_PER_SAMPLE)) + 1)
+    arc = [(cx + r * math.cos(a0 + side * turn * k / (n - 1)), cy + r * math.sin(a0 + side * turn * k / (n - 1))) for k in range(n)]
+    return arc if _clear_chain(grid, [prev] + arc + [q]) else None
+
+
+def _reversal(prev: XY, v: XY, q: XY, u: XY, grid: FollowGrid, radius_m: float) -> list[XY] | None:
+    """A U-turn at ``v``, coming in along ``u``: a half circle of the turning radius to port or starboard, if clear.
+
+    A quadratic curve cannot turn a vehicle back on itself within a radius:
+    the way out and the way back are then two turning diameters apart. At
+    the end of a lane against a coast the turn is begun a radius or two
+    before ``v``, where there is room ahead.
+    """
+    r = max(radius_m, grid.spec.resolution)
+    for back in (0.0, r, 2.0 * r):
+        if back >= math.dist(prev, v):
+            break
+        bx, by = v[0] - back * u[0], v[1] - back * u[1]
+        for side in (1.0, -1.0):
+            nx, ny = -u[1] * side, u[0] * side  # to port, then to starboard
+            cx, cy = bx + r * nx, by + r * ny
+            arc = [(bx, by)]
+            for k in range(1, 13):
+                a = math.pi * k / 12.0
+                arc.append((cx - r * nx * math.cos(a) + r * u[0] * math.sin(a), cy - r * ny * math.cos(a) + r * u[1] * math.sin(a)))
+            if _clear_chain(grid, [prev] + arc + [q]):
+                return arc
+    return None
+
+
 def smooth_spans(
-    route: Points, spans: list[tuple[int, int]], grid: FollowGrid, radius_m: float
+    route: Points, spans: list[tuple[int, int]], grid: FollowGrid, radius_m: float, every_corner: bool = False
 ) -> tuple[Points, list[tuple[int, int]], SmoothStats]:
-    """Smooth the corners of the route from each span's first to last point.
+    """Smooth the corners of the route from each span's first to last point (or, with ``every_corner``, all of them).
 
     Parameters
     ----------
@@ -189,15 +253,22 @@ def smooth_spans(
         The planner's free cells: every curve stays on them.
     radius_m
         Turning radius to aim for, metres.
+    every_corner
+        Smooth every corner of the route, not only the spans' (the chart-aware
+        layout's turns and transits are the vehicle's too); the spans' indices
+        are still followed.
 
     Returns
     -------
     route, spans, stats
         The smoothed route, the spans' new indices, and what was done.
     """
-    corner_at = np.zeros(len(route), dtype=bool)
+    in_span = np.zeros(len(route), dtype=bool)
     for a, b in spans:
-        corner_at[max(a, 1) : min(b, len(route) - 2) + 1] = True
+        in_span[max(a, 1) : min(b, len(route) - 2) + 1] = True
+    corner_at = in_span.copy()
+    if every_corner:
+        corner_at[1:-1] = True
     pts_in = [(float(x), float(y)) for x, y in route]
     out: list[XY] = [pts_in[0]]
     # Index, in the smoothed route, of the first and last point standing for each input point.
@@ -208,12 +279,14 @@ def smooth_spans(
         v = pts_in[i]
         curve = None
         if corner_at[i] and i < len(route) - 1:
-            curve = _corner_curve(out[-1], pts_in[i - 1], v, pts_in[i + 1], grid, radius_m, tally)
+            curve = _corner_curve(out[-1], pts_in[i - 1], v, pts_in[i + 1], grid, radius_m, tally, arcs=not in_span[i])
         first_of[i] = len(out)
         out.extend(curve if curve is not None else [v])
         last_of[i] = len(out) - 1
     smoothed = np.asarray(out, dtype=np.float64)
-    keep = np.concatenate([[True], np.any(np.abs(np.diff(smoothed, axis=0)) > 1e-9, axis=1)])
+    # Curves of neighbouring corners can meet within a hair: such points only add rounding to the course.
+    keep = np.concatenate([[True], np.hypot(*np.diff(smoothed, axis=0).T) > grid.spec.resolution / 100.0])
+    keep[-1] = True
     remap = np.cumsum(keep) - 1
     smoothed = smoothed[keep]
     new_spans = [(int(remap[first_of[a]]), int(remap[last_of[b]])) for a, b in spans]

@@ -8,9 +8,10 @@ is an obstacle. Around it this module builds what the planner needs:
 * ``sea``: free cells 4-connected to the search area's sea, the *reachable
   water* (the sea is the free component with the most cells inside the
   area);
-* ``safe``: free cells whose centre is more than ``safety_m`` from every
-  obstacle and from the grid's edge, where the vehicle's centre may be (the
-  paper's safety expansion, figure 7);
+* ``safe``: free cells every point of which is more than ``safety_m`` from
+  every obstacle (or only their centres, as the paper's grid nodes), and
+  whose centre is that far from the grid's edge: where the vehicle's centre
+  may be (the paper's safety expansion, figure 7);
 * :meth:`GridWorld.near_obstacle`: cells within a distance of an obstacle,
   for the sensor's "anything in range?" test.
 
@@ -27,8 +28,10 @@ arrive already warped onto it by their reader (:mod:`usvplan.io.raster`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -46,8 +49,10 @@ from usvplan.grid.spec import GridSpec, rasterize_parts
 from usvplan.params import require_non_negative
 
 # Buffers approximate a circle by 4 * quad_segs segments; 16 keeps the
-# polygon within 0.2 % of the radius of the true disk.
+# polygon within 0.2 % of the radius of the true disk (its vertices are on
+# the circle, its edges inside it).
 _QUAD_SEGS = 16
+_BUFFER_SHORTFALL = 0.002
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,14 +74,21 @@ class ObstacleSet:
     walls: npt.NDArray[np.object_]
     mask: Mask | None
 
-    def within(self, spec: GridSpec, distance_m: float) -> Mask:
-        """Cells whose centre lies within ``distance_m`` of an obstacle.
+    def within(self, spec: GridSpec, distance_m: float, whole_cells: bool = False) -> Mask:
+        """Cells whose centre lies within ``distance_m`` of an obstacle (or, with ``whole_cells``, any point).
 
         Vector obstacles are buffered exactly; mask obstacles are taken as
         their square cells (the centre-to-centre distance transform is grown
-        by half a cell). The grid's edge is not included here.
+        by half a cell). With ``whole_cells`` a cell is marked as soon as any
+        point of it is that close: the distance grows by half the cell's
+        diagonal (and by half a cell's diagonal more for mask obstacles, and
+        by 0.2 % for the buffer's polygon lying inside the true circle), so a
+        cell left unmarked keeps the distance everywhere in it. The grid's
+        edge is not included here.
         """
         d = require_non_negative(distance_m, "distance_m")
+        if whole_cells and d > 0:
+            return self._within_cells(spec, d)
         out = np.zeros(spec.shape, dtype=bool)
         if len(self.polygons):
             grown = shapely.buffer(self.polygons, d, quad_segs=_QUAD_SEGS) if d > 0 else self.polygons
@@ -87,6 +99,14 @@ class ObstacleSet:
             out |= rasterize_parts(spec, self.walls, all_touched=True)
         if self.mask is not None and self.mask.any():
             out |= dilate_mask(self.mask, d + spec.resolution / 2.0 if d > 0 else 0.0, spec.resolution)
+        return out
+
+    def _within_cells(self, spec: GridSpec, d: float) -> Mask:
+        half_diagonal = spec.resolution * math.sqrt(2.0) / 2.0
+        vector = ObstacleSet(polygons=self.polygons, walls=self.walls, mask=None)
+        out = vector.within(spec, d * (1.0 + _BUFFER_SHORTFALL) + half_diagonal)
+        if self.mask is not None and self.mask.any():
+            out |= dilate_mask(self.mask, d + 2.0 * half_diagonal, spec.resolution)
         return out
 
 
@@ -159,6 +179,9 @@ class GridWorld:
         The safety distance D_safe, metres.
     obstacles
         The obstacles, for further dilations.
+    clearance
+        Where ``safe`` keeps the safety distance: at every point of its
+        cells, or at their centres (see :func:`build_world`).
     """
 
     spec: GridSpec
@@ -170,6 +193,7 @@ class GridWorld:
     safe: Mask
     safety_m: float
     obstacles: ObstacleSet
+    clearance: Clearance = "cells"
 
     @property
     def grid(self) -> npt.NDArray[np.uint8]:
@@ -236,7 +260,12 @@ def _check_overlap(chart: Chart, area: BaseGeometry, spec: GridSpec) -> None:
         raise FileInputError(chart.source, "the chart does not overlap the search area")
 
 
-def build_world(area: BaseGeometry, charts: list[Chart], spec: GridSpec, safety_m: float) -> GridWorld:
+Clearance = Literal["cells", "centres"]
+
+
+def build_world(
+    area: BaseGeometry, charts: list[Chart], spec: GridSpec, safety_m: float, clearance: Clearance = "cells"
+) -> GridWorld:
     """Rasterise charts into the grid world around a search area.
 
     Parameters
@@ -250,6 +279,11 @@ def build_world(area: BaseGeometry, charts: list[Chart], spec: GridSpec, safety_
         The grid (see :func:`grid_spec_for`).
     safety_m
         Safety distance D_safe, metres.
+    clearance
+        Where the safety distance is kept: ``"cells"`` (the default), at
+        every point of a safe cell, so that any way over safe cells keeps it
+        from the chart's own geometry; ``"centres"``, at the cells' centres
+        only (the paper's grid nodes, for its test worlds).
 
     Raises
     ------
@@ -286,7 +320,7 @@ def build_world(area: BaseGeometry, charts: list[Chart], spec: GridSpec, safety_
         walls=np.asarray(burnt.walls, dtype=object),
         mask=mask_obstacles if mask_obstacles.any() else None,
     )
-    safe = free & ~obstacles.within(spec, safety) & ~edge_band(spec, safety)
+    safe = free & ~obstacles.within(spec, safety, whole_cells=clearance == "cells") & ~edge_band(spec, safety)
     return GridWorld(
         spec=spec,
         area=area,
@@ -297,6 +331,7 @@ def build_world(area: BaseGeometry, charts: list[Chart], spec: GridSpec, safety_
         safe=safe,
         safety_m=safety,
         obstacles=obstacles,
+        clearance=clearance,
     )
 
 

@@ -357,6 +357,7 @@ OPTION_OF = {
     "turn_rate_deg_s": "--turn-rate",
     "turn_radius_m": "--turn-radius",
     "planner": "--planner",
+    "layout": "--sweep",
     "footprint": "--footprint",
     "min_coverage_pct": "--min-coverage",
     "max_route_points": "--max-route-points",

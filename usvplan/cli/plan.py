@@ -52,6 +52,7 @@ Unknown = Annotated[Path | None, _opt("--unknown", metavar="FILE", help="Obstacl
 Spacing = Annotated[float | None, _opt("--spacing", "-s", metavar="M", help="Track spacing S, metres. Default: sensor range x sqrt(2), the sensor's inner square.")]
 Angle = Annotated[float | None, _opt("--angle", metavar="DEG", help="Track direction, degrees true (clockwise from north). Default: the fewest tracks.")]
 Start = Annotated[str | None, _opt("--start", metavar="LON,LAT", help="Launch position: the search begins at the lane end nearest to it.")]
+Sweep = Annotated[str, _opt("--sweep", metavar="cells|lanes", help="Layout: cells (lanes laid in the chart's navigable water and toured, the default) or lanes (whole-area lanes, every charted obstacle met by the sensor: the paper's set-up).")]
 Planner = Annotated[str, _opt("--planner", metavar="NAME", help=f"Obstacle avoider: {', '.join(sorted(PLANNERS))}.")]
 NoSmooth = Annotated[bool, _opt("--no-smooth", help="Do not smooth the improved planner's bypasses with Bezier curves.")]
 TurnRadius = Annotated[float | None, _opt("--turn-radius", metavar="M", panel=VEHICLE, help="Turning radius the smoothing aims for and the report checks, metres. Default: speed / turn rate.")]
@@ -100,6 +101,7 @@ def plan_command(
     spacing: Spacing = None,
     angle: Angle = None,
     start: Start = None,
+    sweep: Sweep = "cells",
     planner: Planner = "improved",
     no_smooth: NoSmooth = False,
     turn_radius: TurnRadius = None,
@@ -127,9 +129,9 @@ def plan_command(
     """
     t0 = time.perf_counter()
     say = Messages(quiet=quiet, verbose=verbose)
-    params = mission_params(spacing=spacing, angle=angle, sensor_range=world.sensor_range, speed=speed, turn_rate=turn_rate,
-                            planner=planner, smooth=not no_smooth, fill=not no_fill, footprint=footprint,
-                            turn_radius=turn_radius, seed=seed)
+    params = mission_params(spacing=spacing, angle=angle, sweep=sweep, sensor_range=world.sensor_range, speed=speed,
+                            turn_rate=turn_rate, planner=planner, smooth=not no_smooth, fill=not no_fill,
+                            footprint=footprint, turn_radius=turn_radius, seed=seed)
     files = PlanFiles(folder=out, geojson=output, map=not no_map)
     gpx = GpxOptions(max_route_points=max_route_points, time=parse_time(start_time))
     check_percent(min_coverage)
@@ -149,13 +151,17 @@ def plan_command(
 
 
 def mission_params(
-    *, spacing: float | None, angle: float | None, sensor_range: float, speed: float, turn_rate: float, planner: str,
-    smooth: bool, fill: bool, footprint: str, turn_radius: float | None, seed: int,
+    *, spacing: float | None, angle: float | None, sweep: str, sensor_range: float, speed: float, turn_rate: float,
+    planner: str, smooth: bool, fill: bool, footprint: str, turn_radius: float | None, seed: int,
 ) -> MissionParams:
     """The mission's parameters from the options (launch position and true north are placed once the world is loaded)."""
     sensor = SensorParams(range_m=sensor_range)
     return MissionParams(
-        sweep=SweepParams(spacing_m=spacing if spacing is not None else default_spacing(sensor.range_m), angle_deg=angle),
+        sweep=SweepParams(
+            spacing_m=spacing if spacing is not None else default_spacing(sensor.range_m),
+            angle_deg=angle,
+            layout=sweep,  # type: ignore[arg-type]  # validated by SweepParams
+        ),
         sensor=sensor,
         vehicle=Vehicle(speed_kn=speed, turn_rate_deg_s=turn_rate),
         planner=planner,

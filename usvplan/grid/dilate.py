@@ -42,3 +42,29 @@ def edge_band(spec: GridSpec, distance_m: float) -> Mask:
         out[:, :k] = True
         out[:, -k:] = True
     return out
+
+
+#: Above this many cells, :func:`near` measures on blocks of cells (an EDT of the whole grid costs seconds).
+NEAR_EXACT_CELLS = 12_000_000
+
+
+def near(mask: Mask, distance_m: float, resolution_m: float) -> Mask:
+    """Cells whose centre is within ``distance_m`` of a ``mask`` cell's centre (``mask`` included).
+
+    Exact (a Euclidean distance transform) up to :data:`NEAR_EXACT_CELLS`
+    cells; beyond, on blocks of ``f x f`` cells that hold a ``mask`` cell,
+    the distance grown by a block's diagonal, so that nothing within the
+    distance is left out (a little beyond it may be counted in).
+    """
+    if not mask.any():
+        return mask.copy()
+    if mask.size <= NEAR_EXACT_CELLS:
+        return np.asarray(ndimage.distance_transform_edt(~mask, sampling=resolution_m) <= distance_m)
+    f = int(math.ceil(math.sqrt(mask.size / NEAR_EXACT_CELLS)))
+    rows, cols = -(-mask.shape[0] // f), -(-mask.shape[1] // f)
+    padded = np.zeros((rows * f, cols * f), dtype=bool)
+    padded[: mask.shape[0], : mask.shape[1]] = mask
+    blocks = padded.reshape(rows, f, cols, f).any(axis=(1, 3))
+    close = ndimage.distance_transform_edt(~blocks, sampling=f * resolution_m) <= distance_m + f * resolution_m * math.sqrt(2.0)
+    out = np.repeat(np.repeat(close, f, axis=0), f, axis=1)[: mask.shape[0], : mask.shape[1]]
+    return np.asarray(out | mask)

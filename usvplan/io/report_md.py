@@ -72,9 +72,19 @@ def _search(r: Report) -> list[str]:
     ]
     if r.inputs.unknown:
         lines.append(f"| Unknown obstacles (sensor only) | {os.path.basename(r.inputs.unknown)} |")
+    c = r.cells
+    if c.layout == "cells":
+        pattern = (
+            f"parallel track laid on the chart: {lanes.sailed} lanes in {c.count} boustrophedon blocks, "
+            f"spacing {p.spacing_m:g} m, first course {p.angle_deg:.1f}° true"
+        )
+    else:
+        pattern = (
+            f"parallel track over the whole area: {lanes.sailed} of {lanes.count} lanes sailed, spacing {p.spacing_m:g} m, "
+            f"first course {p.angle_deg:.1f}° true"
+        )
     return lines + [
-        f"| Pattern | parallel track, {lanes.sailed} of {lanes.count} lanes sailed, spacing {p.spacing_m:g} m, "
-        f"first course {p.angle_deg:.1f}° true |",
+        f"| Pattern | {pattern} |",
         f"| Commence search point | {_lonlat(r.csp)} |",
         f"| Vehicle | {p.speed_kn:g} kn, turn rate {p.turn_rate_deg_s:g}°/s (radius {p.turn_radius_m:.1f} m), "
         f"safety distance {p.safety_m:g} m |",
@@ -91,12 +101,13 @@ def _coverage(r: Report) -> list[str]:
         "",
         "| | |",
         "|---|---|",
-        f"| Reachable water in the area | {_km2(cov.reachable_water_m2)} |",
+        f"| Water to search (reachable, within the footprint of where the vehicle can go) | {_km2(cov.reachable_water_m2)} |",
         f"| Searched (within {cov.footprint_radius_m:g} m of the route, {cov.footprint}) | "
         f"{_km2(cov.covered_m2)}, **{_pct(cov.percent)}** |",
         f"| Missed | {_km2(cov.missed_m2)}: {cov.missed_areas.count} patches drawn on the map, "
         f"largest {_km2(cov.missed_areas.largest_m2)} |",
         f"| Water cut off from the area's sea (not searched) | {_km2(cov.unreachable_water_m2)} |",
+        f"| Water out of the vehicle's reach at this safety distance (not searched) | {_km2(cov.out_of_reach_m2)} |",
     ]
     fill = cov.gap_filling
     if fill.before is not None:
@@ -118,6 +129,10 @@ def _route(r: Report) -> list[str]:
         "| | |",
         "|---|---|",
         f"| Length | {(path.length_m or 0.0) / 1000:.2f} km |",
+        f"| Lower bound (water to search / S) | {(path.lower_bound_m or 0.0) / 1000:.2f} km: "
+        f"the route is {_ratio(path.length_m, path.lower_bound_m)} of it |",
+        f"| Planned transits between blocks, gap-filling visits | {(path.transit_length_m or 0.0) / 1000:.2f} km, "
+        f"{(path.coast_pass_length_m or 0.0) / 1000:.2f} km |",
         f"| Time at {p.speed_kn:g} kn | {_duration(path.duration_s)} |",
         f"| Obstacles met | {path.hit_points} (bypasses {(path.bypass_length_m or 0.0) / 1000:.2f} km) |",
         f"| Turns over 30° | {path.turns} |",
@@ -128,6 +143,12 @@ def _route(r: Report) -> list[str]:
         f"| GPX | {path.gpx_routes} chained routes, {path.gpx_route_points} points |",
         "",
     ]
+
+
+def _ratio(length: float | None, bound: float | None) -> str:
+    if not length or not bound:
+        return "-"
+    return f"{length / bound:.2f} x"
 
 
 def _border(b: BypassNote, value: float | None) -> str:

@@ -7,7 +7,14 @@ from dataclasses import dataclass
 from typing import Literal
 
 from usvplan.geometry import XY
-from usvplan.params import require_finite, require_positive
+from usvplan.params import require_choice, require_finite, require_positive
+
+Layout = Literal["cells", "lanes"]
+#: The layouts a sweep can take (``--sweep``).
+LAYOUTS: tuple[Layout, ...] = ("cells", "lanes")
+
+#: What a leg is for: a lane, a planned way round what lies across it, a turn to the next lane, a transit, a visit to water the lanes miss.
+LegKind = Literal["lane", "detour", "turn", "transit", "fill"]
 
 
 def default_spacing(sensor_range_m: float) -> float:
@@ -34,10 +41,17 @@ class SweepParams:
         Bearing of true north on the local grid, degrees (the meridian
         convergence at the area): a true course C is grid bearing C + this.
     bridge_factor
-        A charted obstacle across a lane stays in the lane (the vehicle goes
-        round it) when going round it on the chart costs at most this many
-        times the crossing plus two spacings; otherwise the lane is split
-        there and its parts are sailed as separate lanes.
+        With whole-area lanes: a charted obstacle across a lane stays in the
+        lane (the vehicle goes round it) when going round it on the chart
+        costs at most this many times the crossing plus two spacings;
+        otherwise the lane is split there and its parts are sailed as
+        separate lanes.
+    layout
+        ``"cells"`` (the default): the chart-aware layout, lanes laid cell by
+        cell in the navigable water and ordered as a tour
+        (:mod:`usvplan.sweep.layout`); ``"lanes"``: whole-area lanes, every
+        charted obstacle across them met by the sensor (the paper's set-up,
+        :mod:`usvplan.sweep.parallel`).
     """
 
     spacing_m: float
@@ -45,10 +59,12 @@ class SweepParams:
     start: XY | None = None
     grid_north_deg: float = 0.0
     bridge_factor: float = 3.0
+    layout: Layout = "cells"
 
     def __post_init__(self) -> None:
         require_positive(self.spacing_m, "spacing_m")
         require_positive(self.bridge_factor, "bridge_factor")
+        require_choice(self.layout, LAYOUTS, "layout")
         if self.angle_deg is not None:
             require_finite(self.angle_deg, "angle_deg")
         require_finite(self.grid_north_deg, "grid_north_deg")
@@ -100,12 +116,25 @@ class Lane:
 
 @dataclass(frozen=True)
 class Leg:
-    """A straight M-line the vehicle sails: a lane, or a transit between lanes."""
+    """A straight M-line the vehicle sails (see :data:`LegKind`).
 
-    kind: Literal["lane", "transit"]
+    Attributes
+    ----------
+    kind
+        What it is for.
+    start, end
+        Its ends, metres.
+    lane
+        The lane it sails (or goes round an islet on), or ``None``.
+    cell
+        The cell it belongs to (chart-aware layout), or ``None``.
+    """
+
+    kind: LegKind
     start: XY
     end: XY
     lane: int | None = None
+    cell: int | None = None
 
 
 @dataclass(frozen=True)
@@ -127,8 +156,18 @@ class SweepPlan:
     csp
         Commence search point, metres.
     bridged, split
-        Charted obstacles across lanes kept in the lane (gone round) and
+        Charted obstacles across lanes kept in the lane (gone round: by the
+        avoider with whole-area lanes, by a planned detour with cells) and
         those where the lane was split.
+    layout
+        The layout that made it.
+    cells
+        Cells of the chart-aware layout (0 with whole-area lanes).
+    tour_estimate_m
+        The tour solver's estimate of the transits between cells, metres.
+    planned_coverage_pct
+        The coverage the chart-aware layout expects of itself, percent
+        (measured on its own legs), or ``None``.
     """
 
     lanes: tuple[Lane, ...]
@@ -139,6 +178,17 @@ class SweepPlan:
     csp: XY | None
     bridged: int = 0
     split: int = 0
+    layout: Layout = "lanes"
+    cells: int = 0
+    tour_estimate_m: float | None = None
+    planned_coverage_pct: float | None = None
+
+    def length_by_kind(self) -> dict[str, float]:
+        """Planned length of the legs of each kind, metres."""
+        out: dict[str, float] = {}
+        for leg in self.legs:
+            out[leg.kind] = out.get(leg.kind, 0.0) + math.dist(leg.start, leg.end)
+        return out
 
     @property
     def sailed_lanes(self) -> tuple[Lane, ...]:

@@ -24,62 +24,15 @@ from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.errors import PlanningError
-from usvplan.geometry import XY, unit
+from usvplan.geometry import XY
 from usvplan.grid.follow import FollowGrid, MLine, first_block, follow
-from usvplan.grid.spec import GridSpec
 from usvplan.sweep.base import Lane, Leg, SweepParams, SweepPlan
+from usvplan.sweep.frame import (
+    Frame,
+    frame_for,
+    off_grid_line,
+)
 from usvplan.world import GridWorld
-
-
-def min_width_bearing(area: BaseGeometry, spacing_m: float) -> float:
-    """Grid bearing in [0, 180) of the lanes needing the fewest tracks.
-
-    Rotating calipers over the convex hull: the polygon's width across a
-    direction is least across one of the hull's edges, so the candidate lane
-    directions are the hull's edge directions. The fewest lanes
-    (ceil(width / S)) wins, then the smaller width, then the smaller bearing.
-    """
-    hull = area.convex_hull
-    if hull.geom_type != "Polygon":
-        raise PlanningError("the search area has no extent to sweep")
-    pts = np.asarray(hull.exterior.coords)[:-1]
-    best: tuple[int, float, float] | None = None
-    for i in range(len(pts)):
-        e = pts[(i + 1) % len(pts)] - pts[i]
-        length = math.hypot(e[0], e[1])
-        if length == 0:
-            continue
-        ux, uy = e / length
-        across = (pts[:, 0] - pts[i, 0]) * uy - (pts[:, 1] - pts[i, 1]) * ux
-        width = float(across.max() - across.min())
-        bearing = math.degrees(math.atan2(ux, uy)) % 180.0
-        key = (math.ceil(width / spacing_m - 1e-9), round(width, 6), round(bearing, 6))
-        if best is None or key < best:
-            best = key
-    assert best is not None
-    return best[2]
-
-
-def lane_offsets(width_m: float, spacing_m: float) -> list[float]:
-    """Offsets of the lanes across a pattern ``width_m`` wide, from its first side.
-
-    The first lane is S/2 inside; the others follow S apart. When the far
-    side is more than S/2 beyond the last of them, one more lane is put S/2
-    inside it, so both outer lanes are within S/2 of their sides and the
-    swaths cover the whole width (that last pair is closer than S). An area
-    narrower than S gets one lane down its middle.
-    """
-    s = spacing_m
-    if width_m <= s:
-        return [width_m / 2.0]
-    out = []
-    o = s / 2.0
-    while o < width_m - 1e-9:
-        out.append(o)
-        o += s
-    if out[-1] + s / 2.0 < width_m - 1e-6:
-        out.append(width_m - s / 2.0)
-    return out
 
 
 @dataclass
@@ -94,47 +47,6 @@ class _Piece:
 
     def point(self, t: float, ux: float, uy: float, nx: float, ny: float, s: float) -> XY:
         return (s * nx + t * ux, s * ny + t * uy)
-
-
-@dataclass(frozen=True)
-class _Frame:
-    """The pattern's frame: lanes along ``u`` (grid bearing ``base_bearing`` in [0, 180)), offsets along ``n`` from ``s_min``."""
-
-    base_bearing: float
-    u: XY
-    n: XY
-    s_min: float
-    t_lo: float
-    t_hi: float
-    offsets: tuple[float, ...]
-
-    def point(self, s: float, t: float) -> XY:
-        """The point at offset ``s`` across and ``t`` along, metres."""
-        return (s * self.n[0] + t * self.u[0], s * self.n[1] + t * self.u[1])
-
-
-def _frame(area: BaseGeometry, params: SweepParams) -> _Frame:
-    if params.angle_deg is None:
-        grid_bearing = min_width_bearing(area, params.spacing_m)
-    else:
-        grid_bearing = (params.angle_deg + params.grid_north_deg) % 360.0
-    # Lanes are undirected until ordered: fold the direction into [0, 180).
-    base_bearing = grid_bearing % 180.0
-    ux, uy = unit(base_bearing)
-    nx, ny = uy, -ux  # to the right of u
-    hull = np.asarray(area.convex_hull.exterior.coords)
-    across = hull[:, 0] * nx + hull[:, 1] * ny
-    along = hull[:, 0] * ux + hull[:, 1] * uy
-    s_min, s_max = float(across.min()), float(across.max())
-    return _Frame(
-        base_bearing=base_bearing,
-        u=(ux, uy),
-        n=(nx, ny),
-        s_min=s_min,
-        t_lo=float(along.min()) - 1.0,
-        t_hi=float(along.max()) + 1.0,
-        offsets=tuple(lane_offsets(s_max - s_min, params.spacing_m)),
-    )
 
 
 def parallel_track(area: BaseGeometry, world: GridWorld, params: SweepParams) -> SweepPlan:
@@ -162,7 +74,7 @@ def parallel_track(area: BaseGeometry, world: GridWorld, params: SweepParams) ->
     lane to the nearest unsailed lane on the next line that overlaps it,
     and when a region is done, to the nearest unsailed lane anywhere.
     """
-    frame = _frame(area, params)
+    frame = frame_for(area, params)
     nav_grid = FollowGrid(world.spec, world.navigable, edge_band_m=world.safety_m)
     cut = _cut_lanes(area, world, params, frame, nav_grid)
     if not cut.pieces:
@@ -210,14 +122,14 @@ class _Cut:
     split: int = 0
 
 
-def _cut_lanes(area: BaseGeometry, world: GridWorld, params: SweepParams, f: _Frame, nav_grid: FollowGrid) -> _Cut:
+def _cut_lanes(area: BaseGeometry, world: GridWorld, params: SweepParams, f: Frame, nav_grid: FollowGrid) -> _Cut:
     """Each lane line clipped to the area and cut into navigable stretches, small obstacles bridged."""
     cut = _Cut(pieces=[], skipped=[])
     axis_aligned = abs(((f.base_bearing + 45.0) % 90.0) - 45.0) < 1e-9
     for line_no, off in enumerate(f.offsets, start=1):
         s = f.s_min + off
         if axis_aligned:
-            s = _off_grid_line(s, f.n[0], f.n[1], world.spec)
+            s = off_grid_line(s, f.n[0], f.n[1], world.spec)
             off = s - f.s_min
         line = LineString([f.point(s, f.t_lo), f.point(s, f.t_hi)])
         coords = shapely.get_coordinates(line.intersection(area))
@@ -243,21 +155,6 @@ def _cut_lanes(area: BaseGeometry, world: GridWorld, params: SweepParams, f: _Fr
             cut.skipped.append((line_no, off, a, b, "shorter than a cell in navigable water"))
         cut.pieces += [_Piece(line_no, off, t0, t1, (a, b)) for t0, t1 in kept]
     return cut
-
-
-def _off_grid_line(s: float, nx: float, ny: float, spec: GridSpec) -> float:
-    """Move an axis-aligned lane off a grid line by two millionths of a cell.
-
-    A lane running exactly along a cell boundary is in two rows at once, and
-    rounding decides which one each computation sees.
-    """
-    x, y = s * nx, s * ny
-    res = spec.resolution
-    fx = ((x - spec.west) / res) % 1.0
-    fy = ((spec.north - y) / res) % 1.0
-    on_x = abs(nx) > 0.5 and min(fx, 1.0 - fx) < 1e-6
-    on_y = abs(ny) > 0.5 and min(fy, 1.0 - fy) < 1e-6
-    return s + 2e-6 * res if on_x or on_y else s
 
 
 def _runs(world: GridWorld, a: XY, b: XY, ta: float, tb: float) -> tuple[list[tuple[float, float]], str | None]:

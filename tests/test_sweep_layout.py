@@ -1,0 +1,115 @@
+"""The chart-aware layout: stretches, cells and the tour on hand-made worlds whose answer is known, and on the bay."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import LineString, box
+
+from usvplan.geometry import length
+from usvplan.grid.follow import FollowGrid
+from usvplan.grid.paths import PathFinder
+from usvplan.io.inputs import LoadedWorld
+from usvplan.mission import MissionParams
+from usvplan.pipeline import plan_mission
+from usvplan.sweep import SweepParams, cell_layout
+from usvplan.sweep.cells import decompose, stretches
+from usvplan.sweep.frame import frame_for
+
+AREA = box(0.0, 0.0, 1000.0, 600.0)
+ISLAND = box(450.0, 250.0, 550.0, 350.0)
+S = 100.0
+# Lanes along x (course 090 on a grid whose north is true north): lines at y = 50, 150, ..., 550.
+PARAMS = SweepParams(spacing_m=S, angle_deg=90.0)
+
+
+def world_of(tiny_world, obstacles):  # type: ignore[no-untyped-def]
+    return tiny_world(area=AREA, obstacles=obstacles, resolution=5.0, margin=120.0, safety=5.0)
+
+
+def lines_of(world):  # type: ignore[no-untyped-def]
+    frame = frame_for(AREA, PARAMS)
+    finder = PathFinder(FollowGrid(world.spec, world.navigable))
+    return frame, finder, stretches(world, frame, finder, S)
+
+
+def route_length(plan) -> float:  # type: ignore[no-untyped-def]
+    return float(sum(math.dist(leg.start, leg.end) for leg in plan.legs))
+
+
+def test_an_open_rectangle_is_one_boustrophedon_of_known_length(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    world = world_of(tiny_world, [])
+    frame, _, lines = lines_of(world)
+    assert [len(line) for line in lines] == [1] * 6
+    plan = cell_layout(AREA, world, PARAMS)
+    # Six lanes of the area's whole length and five turns of S: the optimum, by hand.
+    lanes = sum(st.t1 - st.t0 for line in lines for st in line)
+    assert lanes == pytest.approx(6 * 1000.0, abs=1e-3)
+    assert route_length(plan) == pytest.approx(lanes + 5 * S, abs=1e-3)
+    assert plan.cells == 1 and len(plan.lanes) == 6
+    assert {leg.kind for leg in plan.legs} == {"lane", "turn"}
+    # Lanes alternate direction, line after line.
+    ys = [round(lane.start[1]) for lane in plan.lanes]  # type: ignore[index]
+    assert ys == sorted(ys) or ys == sorted(ys, reverse=True)
+
+
+def test_an_island_cuts_two_lines_into_four_cells(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    world = world_of(tiny_world, [ISLAND])
+    frame, finder, lines = lines_of(world)
+    # The island spans y 250..350: the lines at 250 and 350 are cut in two, the others not.
+    assert [len(line) for line in lines] == [1, 1, 2, 2, 1, 1]
+    for line in lines[2:4]:
+        left, right = line
+        assert left.t1 < 450.0 - 5.0 and right.t0 > 550.0 + 5.0
+    cells = decompose(lines, frame, finder, S)
+    # Boustrophedon cells: below the island, left of it, right of it, above it.
+    assert sorted(c.lanes for c in cells) == [2, 2, 2, 2]
+    assert len(cells) == 4
+
+
+def test_the_tour_round_an_island_is_within_the_hand_optimum(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    world = world_of(tiny_world, [ISLAND])
+    _, _, lines = lines_of(world)
+    lanes = sum(st.t1 - st.t0 for line in lines for st in line)
+    plan = cell_layout(AREA, world, PARAMS, gaps=False)
+    # By hand: lines 1, 2, 3 left, 4 left, 5 across, down to 4 right and 3 right, then up 300 m to
+    # line 6: six turns of S and one transit of 3 S. Each of the 8 stretches once, every way at least S.
+    assert lanes + 7 * S - 1e-6 <= route_length(plan) <= lanes + 9 * S + 1.0
+    assert len(plan.lanes) == 8
+    nav = FollowGrid(world.spec, world.navigable)
+    assert all(nav.clear(leg.start, leg.end) for leg in plan.legs)
+    for a, b in zip(plan.legs[:-1], plan.legs[1:]):
+        assert a.end == b.start
+
+
+def test_the_layout_keeps_its_distance_from_the_true_island(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    world = world_of(tiny_world, [ISLAND])
+    plan = cell_layout(AREA, world, PARAMS)
+    route = LineString([plan.legs[0].start] + [leg.end for leg in plan.legs])
+    assert route.distance(ISLAND) >= 5.0 - 1e-6
+
+
+def test_the_bay_is_searched_near_its_lower_bound_without_meeting_the_chart(dalian: LoadedWorld) -> None:
+    m = plan_mission(dalian.world, dalian.area_local, MissionParams(sweep=SweepParams(spacing_m=283.0)))
+    assert m.plan.layout == "cells"
+    assert m.coverage.percent >= 99.0
+    # Charted land is gone round by the plan: the avoider meets nothing.
+    assert m.metrics.hit_points == 0
+    # Clearance to the chart's own geometry, recomputed here.
+    land = shapely.union_all(list(dalian.world.obstacles.polygons) + list(dalian.world.obstacles.walls))
+    assert LineString(m.route).distance(land) >= 20.0 - 1e-6
+    bound = m.coverage.reachable_water_m2 / 283.0
+    assert m.metrics.length_m <= 1.12 * bound
+    assert m.metrics.length_m >= bound * 0.98
+    # Turns, transits, lanes, gap visits: the plan's legs add up to about the route (smoothing cuts corners).
+    planned = sum(m.plan.length_by_kind().values())
+    assert m.metrics.length_m == pytest.approx(planned, rel=0.02)
+    # Whole-area lanes on the same world: longer, and the avoider meets the islets.
+    lanes = plan_mission(dalian.world, dalian.area_local, MissionParams(sweep=SweepParams(spacing_m=283.0, layout="lanes")))
+    assert lanes.metrics.hit_points > 0
+    assert lanes.metrics.length_m > m.metrics.length_m
+    assert np.isfinite(m.metrics.clearance.min_m) and m.metrics.clearance.min_m >= 20.0 - 1e-6
+    assert length(m.route) == pytest.approx(m.metrics.length_m)

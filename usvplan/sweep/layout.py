@@ -1,0 +1,364 @@
+"""The chart-aware layout: lanes laid in the navigable water, their order a tour through it.
+
+The chart is global information, so the global plan uses it. Each lane
+line of the pattern is cut into stretches of the area's navigable water
+(charted obstacles expanded by the safety distance; :mod:`usvplan.sweep.cells`),
+all on the same lines S apart, so that nothing overlaps and no strip is
+left between neighbouring stretches. The stretches are then ordered as a
+generalised TSP (:mod:`usvplan.order.tour`): each stretch is a cluster
+sailed one way or the other, the cost between two ends the distance through
+the navigable water (:func:`usvplan.grid.paths.geodesic_distances`). The
+solver finds the boustrophedon where the water allows it (neighbouring
+stretches joined by a turn of about S) and the short transits where it does
+not. Decomposing the water into boustrophedon cells first and ordering the
+cells (:func:`usvplan.sweep.cells.decompose`, ``tour="cells"``) was measured
+against this and gives longer routes: a cell's corners fix where it can be
+left, where the stretch tour chooses freely (``docs/benchmarks.md``).
+
+Every way between stretches (turn, transit) is the shortest through the
+navigable water, simplified without crossing a cell the vehicle may not
+enter. Whatever the chart does not show is left to the vehicle's sensor and
+avoider, as in the paper. The report calls a run of stretches joined by
+turns a *cell*: a block swept boustrophedon.
+
+Frames: metres in the local CRS; bearings in degrees clockwise from grid north.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from shapely.geometry.base import BaseGeometry
+
+from usvplan.coverage import Coverage, CoverageMeter
+from usvplan.errors import PlanningError
+from usvplan.fill import gap_targets
+from usvplan.geometry import XY, Points, length
+from usvplan.grid.follow import FollowGrid
+from usvplan.grid.paths import PathFinder, geodesic_distances
+from usvplan.order import TourProblem, solve
+from usvplan.sweep.base import Lane, Leg, LegKind, SweepParams, SweepPlan
+from usvplan.sweep.cells import Cell, Stretch, decompose, stretches
+from usvplan.sweep.frame import Frame, frame_for
+from usvplan.world import GridWorld
+
+#: What the tour orders: each stretch alone, or the boustrophedon cells (the alternative measured).
+TourUnit = Literal["stretches", "cells"]
+
+
+@dataclass
+class Part:
+    """One part of the planned route, in sailing order.
+
+    Attributes
+    ----------
+    kind
+        ``"lane"`` (a stretch, perhaps with detours), ``"way"`` (a turn,
+        transit or gap-filling leg between them: ``way_kind`` says which)
+        or ``"point"`` (a gap-filling point, where a way ends).
+    points
+        The part's points, metres.
+    stretch
+        The lane's stretch.
+    way_kind
+        For ways.
+    """
+
+    kind: str
+    points: Points
+    stretch: Stretch | None = None
+    way_kind: LegKind = "transit"
+
+
+@dataclass(frozen=True)
+class _Piece:
+    """One thing the tour orders, sailed one of its ways: ``(kind, stretch, points)`` parts."""
+
+    entries: tuple[XY, ...]
+    ways: tuple[tuple[tuple[str, Stretch | None, Points], ...], ...]
+
+
+def cell_layout(
+    area: BaseGeometry,
+    world: GridWorld,
+    params: SweepParams,
+    footprint_radius_m: float | None = None,
+    tour: TourUnit = "stretches",
+    gaps: bool = True,
+) -> SweepPlan:
+    """Lay the chart-aware search over ``area`` on the grid world (see the module's description).
+
+    Parameters
+    ----------
+    area
+        The search area, metres (local CRS).
+    world
+        The grid world.
+    params
+        Spacing, direction, launch position. Without a direction, the best
+        of several is chosen (:func:`_directions`).
+    footprint_radius_m
+        The radius of the band the route searches, metres (``None``: S/2).
+    tour
+        Order the stretches (the default) or boustrophedon cells.
+    gaps
+        Visit, in the same tour, the patches of water the lanes and their
+        turns leave unsearched (see :func:`_gap_pieces`).
+    """
+    finder = PathFinder(FollowGrid(world.spec, world.navigable, edge_band_m=world.safety_m))
+    start = params.start if params.start is not None and finder.grid.free_at(*params.start) else None
+    radius = footprint_radius_m if footprint_radius_m is not None else params.spacing_m / 2.0
+    best: _Laid | None = None
+    for frame, lines in _directions(area, world, params, finder):
+        laid = _lay(world, frame, lines, finder, start, radius, params.spacing_m, tour, gaps)
+        if best is None or laid.length_m < best.length_m:
+            best = laid
+    if best is None:
+        raise PlanningError("no lane of the pattern has navigable water inside the search area")
+    frame, lines = best.frame, best.lines
+    lanes, legs, cells = _legs(best.parts, frame, params.spacing_m)
+    # The search begins where the route does, or, from a launch position, where its first transit ends.
+    begins = best.parts[1] if start is not None and len(best.parts) > 1 else best.parts[0]
+    csp = (float(begins.points[0, 0]), float(begins.points[0, 1]))
+    first = next(leg for leg in legs if leg.kind == "lane")
+    first_dir = frame.base_bearing if _along(frame, first) else (frame.base_bearing + 180.0) % 360.0
+    return SweepPlan(
+        lanes=tuple(lanes),
+        legs=tuple(legs),
+        bearing_deg=(first_dir - params.grid_north_deg) % 360.0,
+        grid_bearing_deg=first_dir,
+        spacing_m=params.spacing_m,
+        csp=csp,
+        bridged=sum(len(st.detours) for line in lines for st in line),
+        split=sum(max(len(line) - 1, 0) for line in lines),
+        layout="cells",
+        cells=cells,
+        tour_estimate_m=best.estimate,
+        planned_coverage_pct=best.coverage_pct,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class _Laid:
+    """The route laid in one direction: its parts and their length."""
+
+    frame: Frame
+    lines: list[list[Stretch]]
+    parts: list[Part]
+    estimate: float | None
+    coverage_pct: float | None = None
+
+    @property
+    def length_m(self) -> float:
+        return float(sum(length(p.points) for p in self.parts))
+
+
+def _lay(
+    world: GridWorld,
+    frame: Frame,
+    lines: list[list[Stretch]],
+    finder: PathFinder,
+    start: XY | None,
+    radius: float,
+    spacing_m: float,
+    tour: TourUnit,
+    gaps: bool,
+) -> _Laid:
+    """The stretches of one direction toured, the gaps they leave visited in a second tour."""
+    pieces = _stretch_pieces(lines, frame) if tour == "stretches" else _cell_pieces(decompose(lines, frame, finder, spacing_m), frame)
+    order, estimate = _order(pieces, finder, start)
+    parts = _parts(pieces, order, finder, start)
+    if not gaps:
+        return _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate)
+    meter = CoverageMeter(world, 2.0 * radius, radius, "swath", vehicle_water=world.navigable)
+    cov = meter.add(np.vstack([p.points for p in parts]))
+    extra = _gap_pieces(world, cov, meter, parts, start)
+    if extra:
+        pieces = pieces + extra
+        order, estimate = _order(pieces, finder, start)
+        parts = _parts(pieces, order, finder, start)
+        cov = CoverageMeter(world, 2.0 * radius, radius, "swath", vehicle_water=world.navigable).add(np.vstack([p.points for p in parts]))
+    return _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate, coverage_pct=cov.percent)
+
+
+#: Lane directions tried when none is given, degrees apart (on the grid).
+DIRECTION_STEP_DEG = 10.0
+#: How many directions are laid in full: the fewest-lanes one and the best of the others by the cheap estimate.
+DIRECTIONS_TOURED = 2
+
+
+def _directions(
+    area: BaseGeometry, world: GridWorld, params: SweepParams, finder: PathFinder
+) -> list[tuple[Frame, list[list[Stretch]]]]:
+    """The lane directions to lay: ``--angle``'s, or the best few of many by a cheap estimate.
+
+    Without ``--angle``, the fewest-lanes direction and one every
+    :data:`DIRECTION_STEP_DEG` are ranked by the stretches' length plus
+    1.5 S for each stretch (its turn or transit); the fewest-lanes one and
+    the best of the others are laid in full, and the shorter route wins.
+    """
+    candidates = [params]
+    if params.angle_deg is None:
+        candidates += [
+            dataclasses.replace(params, angle_deg=float((a - params.grid_north_deg) % 360.0))
+            for a in np.arange(0.0, 180.0, DIRECTION_STEP_DEG)
+        ]
+    ranked: list[tuple[float, int, Frame, list[list[Stretch]]]] = []
+    for cand in candidates:
+        frame = frame_for(area, cand)
+        lines = stretches(world, frame, finder, params.spacing_m)
+        sts = [st for line in lines for st in line]
+        if sts:
+            ranked.append((sum(st.t1 - st.t0 for st in sts) + 1.5 * params.spacing_m * len(sts), len(ranked), frame, lines))
+    if not ranked:
+        return []
+    given = [r for r in ranked if r[1] == 0]
+    others = sorted((r for r in ranked if r[1] != 0), key=lambda r: (r[0], r[1]))
+    # The fewest-lanes (or given) direction is always laid: the estimate is rough.
+    chosen = given + others[: DIRECTIONS_TOURED - len(given)] if params.angle_deg is None else given
+    return [(frame, lines) for _, _, frame, lines in chosen]
+
+
+def _stretch_pieces(lines: list[list[Stretch]], frame: Frame) -> list[_Piece]:
+    out = []
+    for line in lines:
+        for st in line:
+            fwd = (("lane", st, st.points(frame, True)),)
+            back = (("lane", st, st.points(frame, False)),)
+            out.append(_Piece(entries=(st.end(frame, False), st.end(frame, True)), ways=(fwd, back)))
+    return out
+
+
+def _cell_pieces(cells: list[Cell], frame: Frame) -> list[_Piece]:
+    out = []
+    for cell in cells:
+        corners = cell.corners(frame)
+        n = 2 if cell.lanes == 1 else 4
+        ways = []
+        for c in range(n):
+            parts = cell.sweep(frame, from_last=c >= 2, at_t1=c % 2 == 1)
+            ways.append(tuple((kind, cell.stretches[i] if kind == "lane" else None, pts) for kind, i, pts in parts))
+        out.append(_Piece(entries=corners[:n], ways=tuple(ways)))
+    return out
+
+
+def _order(pieces: list[_Piece], finder: PathFinder, start: XY | None) -> tuple[list[tuple[int, int]], float | None]:
+    """The tour: the pieces in order and the way each is sailed; and its estimated transit length, metres."""
+    ends: list[XY] = []
+    variants = []
+    for piece in pieces:
+        pairs = []
+        for way in piece.ways:
+            first, last = way[0][2][0], way[-1][2][-1]
+            pairs.append((len(ends), len(ends) + 1))
+            ends += [(float(first[0]), float(first[1])), (float(last[0]), float(last[1]))]
+        variants.append(tuple(pairs))
+    start_index = None
+    if start is not None and finder.grid.free_at(*start):
+        start_index = len(ends)
+        ends.append(start)
+    cost = geodesic_distances(finder, ends)
+    found = solve(TourProblem(cost=cost, variants=tuple(variants), start=start_index))
+    return list(found.order), float(found.cost) if math.isfinite(found.cost) else None
+
+
+def _parts(pieces: list[_Piece], order: list[tuple[int, int]], finder: PathFinder, start: XY | None) -> list[Part]:
+    """The tour as route parts: lanes and gap points, joined by the shortest ways through the water."""
+    parts: list[Part] = []
+    pos = start
+    for k, v in order:
+        for kind, st, pts in pieces[k].ways[v]:
+            here = (float(pts[0, 0]), float(pts[0, 1]))
+            if pos is not None and kind != "turn":
+                parts.append(Part("way", _way_points(finder, pos, here), way_kind="fill" if kind == "gap" else "transit"))
+            if kind == "gap":
+                parts.append(Part("point", pts))
+            elif kind == "lane":
+                parts.append(Part("lane", pts, stretch=st))
+            else:
+                parts.append(Part("way", pts, way_kind="turn"))
+            pos = (float(pts[-1, 0]), float(pts[-1, 1]))
+    return parts
+
+
+def _way_points(finder: PathFinder, a: XY, b: XY) -> Points:
+    """The shortest way from ``a`` to ``b`` (straight when there is none: the sensor finds out)."""
+    way = finder.path(a, b) if math.dist(a, b) > 1e-9 else None
+    return way if way is not None else np.array([a, b], dtype=np.float64)
+
+
+def _legs(parts: list[Part], frame: Frame, spacing_m: float) -> tuple[list[Lane], list[Leg], int]:
+    """The lanes in sailing order, the legs (lanes, detours, turns, transits, fills) and the number of boustrophedon blocks.
+
+    A way between lanes on neighbouring lines, no longer than 1.5 S, is a
+    turn; the lanes it joins are in one block.
+    """
+    lanes: list[Lane] = []
+    legs: list[Leg] = []
+    blocks = 0
+    prev: Stretch | None = None
+    for k, part in enumerate(parts):
+        if part.kind == "lane":
+            st = part.stretch
+            assert st is not None
+            joined = k > 0 and parts[k - 1].kind == "way" and parts[k - 1].way_kind == "turn"
+            blocks += 0 if joined and blocks else 1
+            lanes.append(_lane(len(lanes) + 1, st, part.points, frame))
+            _lane_legs(legs, part.points, frame, lane=len(lanes), cell=blocks)
+            prev = st
+        elif part.kind == "way":
+            nxt = parts[k + 1] if k + 1 < len(parts) else None
+            if part.way_kind == "transit" and prev is not None and nxt is not None and nxt.kind == "lane":
+                assert nxt.stretch is not None
+                if abs(prev.line - nxt.stretch.line) == 1 and length(part.points) <= 1.5 * spacing_m:
+                    part.way_kind = "turn"
+            _polyline_legs(legs, part.points, part.way_kind, cell=max(blocks, 1))
+    return lanes, legs, blocks
+
+
+def _gap_pieces(world: GridWorld, cov: Coverage, meter: CoverageMeter, parts: list[Part], start: XY | None) -> list[_Piece]:
+    """Points to visit in the missed patches the legs leave (each a piece of the tour, sailed to and on from).
+
+    The legs' footprint is measured on the grid (:class:`usvplan.coverage.CoverageMeter`)
+    against the water the vehicle can reach from the navigable water, and
+    the missed patches get gap-filling points (:func:`usvplan.fill.gap_targets`).
+    Ordered with the lanes, a row of them along a coast is sailed as a pass
+    along it, each joined to its neighbours by the shortest way.
+    """
+    if not cov.missed_count:
+        return []
+    first = start if start is not None else (float(parts[0].points[0, 0]), float(parts[0].points[0, 1]))
+    targets = gap_targets(world, world.navigable, cov.patches, meter.radius_m, meter.min_missed_m2, first)
+    return [_Piece(entries=(p,), ways=((("gap", None, np.array([p], dtype=np.float64)),),)) for p in targets]
+
+
+def _lane(number: int, st: Stretch, pts: Points, frame: Frame) -> Lane:
+    a = (float(pts[0, 0]), float(pts[0, 1]))
+    b = (float(pts[-1, 0]), float(pts[-1, 1]))
+    return Lane(number=number, line=st.line, offset_m=st.s - frame.s_min, start=a, end=b, clipped_start=a, clipped_end=b)
+
+
+def _along(frame: Frame, leg: Leg) -> bool:
+    """Whether a leg runs along +u."""
+    return (leg.end[0] - leg.start[0]) * frame.u[0] + (leg.end[1] - leg.start[1]) * frame.u[1] >= 0.0
+
+
+def _lane_legs(legs: list[Leg], pts: Points, frame: Frame, lane: int, cell: int) -> None:
+    """A lane's legs: straight along its line, ``detour`` where it goes round what lies across it."""
+    d = (pts[:, 0] - pts[0, 0]) * frame.n[0] + (pts[:, 1] - pts[0, 1]) * frame.n[1]
+    on_line = np.abs(d) < 1e-6
+    for a, b, la, lb in zip(pts[:-1], pts[1:], on_line[:-1], on_line[1:]):
+        kind: LegKind = "lane" if la and lb else "detour"
+        legs.append(Leg(kind=kind, start=(float(a[0]), float(a[1])), end=(float(b[0]), float(b[1])), lane=lane, cell=cell))
+
+
+def _polyline_legs(legs: list[Leg], pts: Points, kind: LegKind, cell: int | None) -> None:
+    for a, b in zip(pts[:-1], pts[1:]):
+        if float(np.hypot(*(b - a))) > 1e-9:
+            legs.append(Leg(kind=kind, start=(float(a[0]), float(a[1])), end=(float(b[0]), float(b[1])), cell=cell))
+
+
