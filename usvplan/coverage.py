@@ -207,6 +207,9 @@ class CoverageMeter:
         cells): water farther than the footprint's radius from it (up a
         channel narrower than twice the safety distance) is out of its reach
         and reported apart, not as missed.
+    target
+        The water to search, when already known (it is what ``vehicle_water``
+        gives; a plan measures itself several times).
     """
 
     def __init__(
@@ -217,6 +220,7 @@ class CoverageMeter:
         footprint: Footprint = "swath",
         min_missed_m2: float | None = None,
         vehicle_water: Mask | None = None,
+        target: Mask | None = None,
     ) -> None:
         self.world = world
         self.spacing_m = spacing_m
@@ -226,8 +230,8 @@ class CoverageMeter:
         self.min_missed_m2 = min_missed_m2 if min_missed_m2 is not None else self.radius_m**2 / 4.0
         # The water to search: reachable water in the area, and, given where
         # the vehicle can be, only what its footprint can reach from there.
-        self.target = world.searchable
-        if vehicle_water is not None:
+        self.target = world.searchable if target is None else target
+        if vehicle_water is not None and target is None:
             self.target = world.searchable & near(vehicle_water, self.radius_m, world.spec.resolution)
         self._covered: Mask | None = None
         self._missed: Mask | None = None

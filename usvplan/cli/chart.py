@@ -80,6 +80,8 @@ def chart_command(
         loaded = load_world(request)
     for c in loaded.charts:
         say.info(f"{c.source}: {c.description}")
+    for note in loaded.notes:
+        say.info(note)
     with outputs.transaction():
         write_grid_tiff(outputs.stage(output), loaded.world, grid)
         if png is not None:

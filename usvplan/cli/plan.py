@@ -189,6 +189,8 @@ def _plan(
         say.warn(line)
     for c in loaded.charts:
         say.detail(f"{c.source}: {c.description}")
+    for note in loaded.notes:
+        say.info(note)
     return loaded, mission, info
 
 
@@ -227,7 +229,7 @@ def _run_info(loaded: LoadedWorld, charts: tuple[str, ...], unknown: Path | None
         charts=charts,
         unknown=None if unknown is None else str(unknown),
         crs=loaded.crs,
-        chart_descriptions=tuple(f"{ch.source}: {ch.description}" for ch in loaded.charts),
+        chart_descriptions=tuple(f"{ch.source}: {ch.description}" for ch in loaded.charts) + loaded.notes,
         warnings=tuple(notes) + mission_warnings(m),
     )
 

@@ -31,15 +31,18 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 import scipy.sparse as sp
+from scipy import ndimage
 from scipy.sparse import csgraph
 from shapely.geometry import LineString
 
-from usvplan.geometry import XY, Mask, Points
+from usvplan.geometry import XY, Mask, Points, length
 from usvplan.grid.follow import FollowGrid
 from usvplan.grid.spec import GridSpec
 
 #: Largest fine window searched before the coarse grid takes over, cells.
 MAX_FINE_CELLS = 250_000
+#: Largest fine window searched where the coarse grid finds no way, cells.
+MAX_LONG_FINE_CELLS = 4_000_000
 #: The coarse grid has at most this many blocks: up to this many cells, it is the grid itself.
 MAX_COARSE_CELLS = 2_500_000
 
@@ -101,6 +104,14 @@ class Coarse:
     free: Mask
     graph: sp.csr_matrix
     spec: GridSpec
+
+    @functools.cached_property
+    def nearest_free(self) -> npt.NDArray[np.int64]:
+        """For every block, the flat index of the nearest free block (by their centres)."""
+        if self.free.all():
+            return np.arange(self.free.size)
+        _, (ir, ic) = ndimage.distance_transform_edt(~self.free, return_indices=True)
+        return np.asarray(ir * self.free.shape[1] + ic).ravel()
 
     @functools.cached_property
     def edges(self) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]:
@@ -189,6 +200,19 @@ class PathFinder:
             return None
         return shortcut(simplify_clear(way, self.grid.spec.resolution / 2.0, self.grid), self.grid)
 
+    def long_path(self, a: XY, b: XY) -> Points | None:
+        """:meth:`path`, then, where the coarse grid finds no way (a channel too narrow for it), a fine search
+        over windows up to :data:`MAX_LONG_FINE_CELLS` cells."""
+        way = self.path(a, b)
+        if way is not None:
+            return way
+        key = (a, b, -1.0)
+        if key not in self._found:
+            long = self._fine(a, b, long_ok=True, max_cells=MAX_LONG_FINE_CELLS) if self.grid.free_at(*a) and self.grid.free_at(*b) else None
+            self._found[key] = None if long is None else shortcut(simplify_clear(long, self.grid.spec.resolution / 2.0, self.grid), self.grid)
+        found = self._found[key]
+        return None if found is None else found.copy()
+
     def _bounded(self, a: XY, b: XY, max_length_m: float) -> Points | None:
         """The way from ``a`` to ``b`` if one of at most ``max_length_m`` exists (before simplifying)."""
         d = math.dist(a, b)
@@ -208,18 +232,18 @@ class PathFinder:
         c0, c1 = max(min(ca, cb) - pad_cells, 0), min(max(ca, cb) + pad_cells + 1, s.cols)
         return r0, r1, c0, c1
 
-    def _fine(self, a: XY, b: XY, long_ok: bool) -> Points | None:
+    def _fine(self, a: XY, b: XY, long_ok: bool, max_cells: int = MAX_FINE_CELLS) -> Points | None:
         """Fine searches over windows round ``a`` and ``b``, doubling until found or too big."""
         s = self.grid.spec
         pad = max(16, int(0.5 * math.dist(a, b) / s.resolution))
         while True:
             r0, r1, c0, c1 = self._window(a, b, pad)
             cells = (r1 - r0) * (c1 - c0)
-            if cells > MAX_FINE_CELLS and not long_ok:
+            if cells > max_cells and not long_ok:
                 return None
             way = self._search(a, b, (r0, r1, c0, c1))
             whole = r0 == 0 and c0 == 0 and r1 == s.rows and c1 == s.cols
-            if way is not None or whole or cells > MAX_FINE_CELLS:
+            if way is not None or whole or cells > max_cells:
                 return way
             pad *= 2
 
@@ -376,6 +400,10 @@ def geodesic_distances(finder: PathFinder, points: list[XY]) -> npt.NDArray[np.f
         if co.free.ravel()[own]:
             block[i], off[i] = own, math.dist(p, co.centre(own))
             continue
+        near_block = int(co.nearest_free[own])
+        if co.free.ravel()[near_block] and finder.grid.clear(p, co.centre(near_block)):
+            block[i], off[i] = near_block, math.dist(p, co.centre(near_block))
+            continue
         found = finder._to_block(p)
         if found is not None:
             node, way = found
@@ -395,7 +423,47 @@ def geodesic_distances(finder: PathFinder, points: list[XY]) -> npt.NDArray[np.f
     d = np.where(same, np.minimum(d, np.maximum(straight, 0.0)), np.maximum(d, straight))
     out[np.ix_(where, where)] = d
     np.fill_diagonal(out, 0.0)
-    return out
+    return _bridged_groups(finder, points, out)
+
+
+def _bridged_groups(finder: PathFinder, points: list[XY], d: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """The distances with the groups that the coarse grid keeps apart joined where the fine grid joins them.
+
+    A channel narrower than two coarse blocks is closed on the coarse grid:
+    the points on either side of it are at an infinite distance there. For
+    each such group, the nearest pair of points to the largest group is
+    joined by a fine way, and the distances through it are filled in.
+    """
+    for _ in range(len(points)):
+        groups = _finite_groups(d)
+        if len(groups) <= 1:
+            break
+        main = max(groups, key=len)
+        joined = False
+        for group in groups:
+            if group is main:
+                continue
+            pts = np.asarray(points, dtype=np.float64)
+            gap = np.hypot(pts[group][:, None, 0] - pts[main][None, :, 0], pts[group][:, None, 1] - pts[main][None, :, 1])
+            for flat in np.argsort(gap, axis=None)[:3]:
+                i, j = group[flat // len(main)], main[flat % len(main)]
+                way = finder.long_path(points[i], points[j])
+                if way is None:
+                    continue
+                link = length(way)
+                through = d[:, i][:, None] + link + d[j, :][None, :]
+                d = np.minimum(d, np.minimum(through, through.T))
+                joined = True
+                break
+        if not joined:
+            break
+    return d
+
+
+def _finite_groups(d: npt.NDArray[np.float64]) -> list[npt.NDArray[np.int64]]:
+    """The groups of points at finite distances from each other."""
+    n_comp, labels = csgraph.connected_components(sp.csr_matrix(np.isfinite(d)), directed=False)
+    return [np.flatnonzero(labels == k) for k in range(n_comp)]
 
 
 def _label_graph_distances(co: Coarse, sources: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:

@@ -7,6 +7,8 @@ the charts read, over the grid's window only.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass, field
 
 from pyproj import CRS
@@ -14,7 +16,7 @@ from shapely.geometry.base import BaseGeometry
 
 from usvplan.chart import Chart
 from usvplan.crs import parse_crs, utm_crs_for
-from usvplan.errors import AreaOnLandError, FileInputError
+from usvplan.errors import AreaOnLandError, FileInputError, GridTooLargeError
 from usvplan.grid.spec import GridSpec, grid_spec_for
 from usvplan.io.charts import read_charts
 from usvplan.io.vector import AreaInput, read_area
@@ -67,6 +69,8 @@ class LoadedWorld:
     charts: list[Chart]
     crs: CRS
     spec: GridSpec
+    spec_margin_m: float = 0.0
+    notes: tuple[str, ...] = ()
 
 
 def local_crs_for(area: AreaInput, crs: str | None) -> CRS:
@@ -77,13 +81,73 @@ def local_crs_for(area: AreaInput, crs: str | None) -> CRS:
     return utm_crs_for(c.x, c.y)
 
 
-def load_world(req: WorldRequest) -> LoadedWorld:
-    """Read the area and charts and build the grid world."""
-    safety = req.safety_m
+#: Water of the area cut off from its sea on the grid, above this share, has the grid widened to look for a way round.
+CUT_OFF_SHARE = 0.01
+#: Margins tried, metres, when it is (each only if the grid stays within the cell budget).
+WIDER_MARGINS_M = (1000.0, 2500.0, 5000.0, 10000.0)
+#: Cells of the coarse grid the margins are tried on.
+COARSE_TRIAL_CELLS = 1_000_000
+
+
+def load_world(req: WorldRequest, widen: bool = True) -> LoadedWorld:
+    """Read the area and charts and build the grid world.
+
+    With ``widen``, when more than :data:`CUT_OFF_SHARE` of the area's
+    water is cut off from its sea on the grid, wider margins are tried
+    (:data:`WIDER_MARGINS_M`, within the cell budget): water of the area
+    that joins the rest round a headland beyond the margin is reachable for
+    a vessel, and the grid must show it. The margins are tried first on a
+    coarse grid (connectivity only, cheap); the smallest that joins the
+    water there is built at the asked resolution and kept if it reaches
+    more, and said in the world's notes.
+    """
     area_input = read_area(req.area, area_crs=req.area_crs)
     crs = local_crs_for(area_input, req.crs)
     area_local = area_input.to(crs)
-    spec = grid_spec_for(area_local, req.grid, crs)
+    loaded = _load(req, area_input, area_local, crs, req.grid)
+    water, reach = loaded.world.water_cells
+    if not widen or water == 0 or water - reach <= CUT_OFF_SHARE * water:
+        return loaded
+    margin = _joining_margin(req, area_input, area_local, crs)
+    if margin is None:
+        return loaded
+    try:
+        wider = _load(req, area_input, area_local, crs, dataclasses.replace(req.grid, margin_m=margin))
+    except GridTooLargeError:
+        return loaded
+    gained = (wider.world.water_cells[1] - reach) * wider.spec.cell_area_m2
+    if gained <= 0:
+        return loaded
+    note = f"grid margin widened to {margin:g} m: {gained / 1e6:.3f} km2 of the area's water joins the rest only beyond the area"
+    return dataclasses.replace(wider, notes=(note,))
+
+
+def _joining_margin(req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS) -> float | None:
+    """The smallest wider margin that joins more of the area's water to its sea, tried on a coarse grid."""
+    res = req.grid.resolution_m
+    cells = grid_spec_for(area_local, dataclasses.replace(req.grid, max_cells=2**62), crs).cells
+    coarse_res = res * max(1.0, math.ceil(math.sqrt(cells / COARSE_TRIAL_CELLS)))
+    coarse = dataclasses.replace(req.grid, resolution_m=coarse_res, max_cells=4 * COARSE_TRIAL_CELLS)
+    try:
+        base = _share_reached(req, area_input, area_local, crs, coarse)
+        for margin in (m for m in WIDER_MARGINS_M if m > req.grid.margin_m):
+            if grid_spec_for(area_local, dataclasses.replace(req.grid, margin_m=margin, max_cells=2**62), crs).cells > req.grid.max_cells:
+                break
+            if _share_reached(req, area_input, area_local, crs, dataclasses.replace(coarse, margin_m=margin)) > base + CUT_OFF_SHARE:
+                return margin
+    except (GridTooLargeError, AreaOnLandError, FileInputError):
+        return None
+    return None
+
+
+def _share_reached(req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS, grid: GridParams) -> float:
+    water, reach = _load(req, area_input, area_local, crs, grid).world.water_cells
+    return reach / water if water else 1.0
+
+
+def _load(req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS, grid: GridParams) -> LoadedWorld:
+    safety = req.safety_m
+    spec = grid_spec_for(area_local, grid, crs)
     west, south, east, north = spec.bounds
     # Read a little beyond the grid: obstacles just off it still push the
     # safety expansion onto it.
@@ -96,4 +160,6 @@ def load_world(req: WorldRequest) -> LoadedWorld:
         raise FileInputError(
             area_input.source, "the search area has no free water: it lies entirely on land or obstacles in the chart(s)"
         ) from None
-    return LoadedWorld(world=world, area_input=area_input, area_local=area_local, charts=charts, crs=crs, spec=spec)
+    return LoadedWorld(
+        world=world, area_input=area_input, area_local=area_local, charts=charts, crs=crs, spec=spec, spec_margin_m=grid.margin_m
+    )

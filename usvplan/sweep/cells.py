@@ -160,29 +160,23 @@ def _runs(world: GridWorld, frame: Frame, s: float) -> list[tuple[float, float]]
     ok = inside & world.navigable[rr, cc] & world.area_mask[rr, cc]
     # A corner step beside a blocked cell is not sailable: the run breaks there.
     joined = np.concatenate([[False], ok[1:] & ok[:-1]])
-    nav = world.navigable
-    for k in np.flatnonzero(sc.corner).tolist():
-        sides = sc.side_cells(k)
-        if not all(0 <= r < spec.rows and 0 <= c < spec.cols and bool(nav[r, c]) for r, c in sides):
-            joined[k] = False
+    k = np.flatnonzero(sc.corner)
+    if len(k):
+        nav = world.navigable
+        sides_ok = np.ones(len(k), dtype=bool)
+        for r, c in ((sc.rows[k - 1], sc.cols[k]), (sc.rows[k], sc.cols[k - 1])):
+            on_grid = spec.contains_rc(r, c)
+            sides_ok &= on_grid & nav[np.clip(r, 0, spec.rows - 1), np.clip(c, 0, spec.cols - 1)]
+        joined[k] &= sides_ok
     span = frame.t_hi - frame.t_lo
     eps = 1e-6 * spec.resolution
-    out = []
-    i = 0
-    n = len(ok)
-    while i < n:
-        if not ok[i]:
-            i += 1
-            continue
-        j = i
-        while j + 1 < n and joined[j + 1]:
-            j += 1
-        t0 = frame.t_lo + float(sc.t0[i]) * span + eps
-        t1 = frame.t_lo + float(sc.t1[j]) * span - eps
-        if t1 - t0 >= spec.resolution:
-            out.append((t0, t1))
-        i = j + 1
-    return out
+    # A run starts at an ok cell not joined to the one before, and ends at one the next is not joined to.
+    starts = np.flatnonzero(ok & ~joined)
+    ends = np.flatnonzero(ok & ~np.concatenate([joined[1:], [False]]))
+    t0 = frame.t_lo + sc.t0[starts] * span + eps
+    t1 = frame.t_lo + sc.t1[ends] * span - eps
+    keep = t1 - t0 >= spec.resolution
+    return [(float(a), float(b)) for a, b in zip(t0[keep], t1[keep])]
 
 
 def _bridged(

@@ -37,7 +37,8 @@ from shapely.geometry.base import BaseGeometry
 from usvplan.coverage import Coverage, CoverageMeter
 from usvplan.errors import PlanningError
 from usvplan.fill import gap_targets
-from usvplan.geometry import XY, Points, length
+from usvplan.geometry import XY, Mask, Points, length
+from usvplan.grid.dilate import near
 from usvplan.grid.follow import FollowGrid
 from usvplan.grid.paths import PathFinder, geodesic_distances
 from usvplan.order import TourProblem, solve
@@ -113,8 +114,10 @@ def cell_layout(
     start = params.start if params.start is not None and finder.grid.free_at(*params.start) else None
     radius = footprint_radius_m if footprint_radius_m is not None else params.spacing_m / 2.0
     best: _Laid | None = None
+    # The water the route is to search: within its footprint of the navigable water.
+    target = world.searchable & near(world.navigable, radius, world.spec.resolution) if gaps else world.searchable
     for frame, lines in _directions(area, world, params, finder):
-        laid = _lay(world, frame, lines, finder, start, radius, params.spacing_m, tour, gaps)
+        laid = _lay(world, frame, lines, finder, start, radius, target, params.spacing_m, tour, gaps)
         if best is None or laid.length_m < best.length_m:
             best = laid
     if best is None:
@@ -164,6 +167,7 @@ def _lay(
     finder: PathFinder,
     start: XY | None,
     radius: float,
+    target: Mask,
     spacing_m: float,
     tour: TourUnit,
     gaps: bool,
@@ -174,14 +178,14 @@ def _lay(
     parts = _parts(pieces, order, finder, start)
     if not gaps:
         return _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate)
-    meter = CoverageMeter(world, 2.0 * radius, radius, "swath", vehicle_water=world.navigable)
+    meter = CoverageMeter(world, 2.0 * radius, radius, "swath", target=target)
     cov = meter.add(np.vstack([p.points for p in parts]))
     extra = _gap_pieces(world, cov, meter, parts, start)
     if extra:
         pieces = pieces + extra
         order, estimate = _order(pieces, finder, start)
         parts = _parts(pieces, order, finder, start)
-        cov = CoverageMeter(world, 2.0 * radius, radius, "swath", vehicle_water=world.navigable).add(np.vstack([p.points for p in parts]))
+        cov = CoverageMeter(world, 2.0 * radius, radius, "swath", target=target).add(np.vstack([p.points for p in parts]))
     return _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate, coverage_pct=cov.percent)
 
 
@@ -189,6 +193,8 @@ def _lay(
 DIRECTION_STEP_DEG = 10.0
 #: How many directions are laid in full: the fewest-lanes one and the best of the others by the cheap estimate.
 DIRECTIONS_TOURED = 2
+#: Above this many cells only one direction is laid in full (each costs seconds there).
+ONE_DIRECTION_CELLS = 10_000_000
 
 
 def _directions(
@@ -218,8 +224,14 @@ def _directions(
         return []
     given = [r for r in ranked if r[1] == 0]
     others = sorted((r for r in ranked if r[1] != 0), key=lambda r: (r[0], r[1]))
-    # The fewest-lanes (or given) direction is always laid: the estimate is rough.
-    chosen = given + others[: DIRECTIONS_TOURED - len(given)] if params.angle_deg is None else given
+    # The fewest-lanes (or given) direction is always laid: the estimate is rough. On a big grid
+    # the best of the others by the estimate alone, where it beats it by a clear margin.
+    if params.angle_deg is not None:
+        chosen = given
+    elif world.spec.cells > ONE_DIRECTION_CELLS:
+        chosen = others[:1] if others and given and others[0][0] < 0.97 * given[0][0] else given
+    else:
+        chosen = given + others[: DIRECTIONS_TOURED - len(given)]
     return [(frame, lines) for _, _, frame, lines in chosen]
 
 
@@ -287,7 +299,7 @@ def _parts(pieces: list[_Piece], order: list[tuple[int, int]], finder: PathFinde
 
 def _way_points(finder: PathFinder, a: XY, b: XY) -> Points:
     """The shortest way from ``a`` to ``b`` (straight when there is none: the sensor finds out)."""
-    way = finder.path(a, b) if math.dist(a, b) > 1e-9 else None
+    way = finder.long_path(a, b) if math.dist(a, b) > 1e-9 else None
     return way if way is not None else np.array([a, b], dtype=np.float64)
 
 
