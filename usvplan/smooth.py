@@ -175,6 +175,10 @@ def _corner_curve(
             tally.min_radius_m = min(tally.min_radius_m, max(radius_m, grid.spec.resolution))
             return arc
     cut = min(0.5 * l1, 0.5 * l2, max(cut_for_radius(radius_m, turn), grid.spec.resolution))
+    if arcs and turn >= math.radians(REVERSAL_DEG):
+        # No room to turn back within the radius: turn tight where the pattern turns (a gap
+        # point, a lane end), rather than cut the corner by half a leg and miss what it was for.
+        cut = min(cut, max(radius_m, grid.spec.resolution))
     n = max(2, int(math.ceil(math.degrees(turn) / DEG_PER_SAMPLE)) + 1)
     for attempt in range(4):
         curve = quadratic_bezier((v[0] - cut * u1[0], v[1] - cut * u1[1]), v, (v[0] + cut * u2[0], v[1] + cut * u2[1]), n)
@@ -212,27 +216,24 @@ def _fillet(
 
 
 def _reversal(prev: XY, v: XY, q: XY, u: XY, grid: FollowGrid, radius_m: float) -> list[XY] | None:
-    """A U-turn at ``v``, coming in along ``u``: a half circle of the turning radius to port or starboard, if clear.
+    """A U-turn of the turning radius whose farthest point is ``v``, coming in along ``u``; ``None`` when none is clear.
 
-    A quadratic curve cannot turn a vehicle back on itself within a radius:
-    the way out and the way back are then two turning diameters apart. At
-    the end of a lane against a coast the turn is begun a radius or two
-    before ``v``, where there is room ahead.
+    A quadratic curve cannot turn a vehicle back on itself within a radius.
+    The half circle is centred a radius short of ``v`` on the way in, so it
+    reaches ``v`` itself (a gap-filling point, a lane's end: what the corner
+    is for), the way in and out a radius to either side of it.
     """
     r = max(radius_m, grid.spec.resolution)
-    for back in (0.0, r, 2.0 * r):
-        if back >= math.dist(prev, v):
-            break
-        bx, by = v[0] - back * u[0], v[1] - back * u[1]
-        for side in (1.0, -1.0):
-            nx, ny = -u[1] * side, u[0] * side  # to port, then to starboard
-            cx, cy = bx + r * nx, by + r * ny
-            arc = [(bx, by)]
-            for k in range(1, 13):
-                a = math.pi * k / 12.0
-                arc.append((cx - r * nx * math.cos(a) + r * u[0] * math.sin(a), cy - r * ny * math.cos(a) + r * u[1] * math.sin(a)))
-            if _clear_chain(grid, [prev] + arc + [q]):
-                return arc
+    if math.dist(prev, v) <= 2.0 * r:
+        return None
+    cx, cy = v[0] - r * u[0], v[1] - r * u[1]
+    for side in (1.0, -1.0):
+        nx, ny = -u[1] * side, u[0] * side  # the turn to port, then to starboard
+        # From the centre's far side round through v to its near side.
+        arc = [(cx - r * nx * math.cos(math.pi * k / 12.0) + r * u[0] * math.sin(math.pi * k / 12.0),
+                cy - r * ny * math.cos(math.pi * k / 12.0) + r * u[1] * math.sin(math.pi * k / 12.0)) for k in range(13)]
+        if _clear_chain(grid, [prev] + arc + [q]):
+            return arc
     return None
 
 

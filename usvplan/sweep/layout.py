@@ -178,16 +178,22 @@ def _lay(
     parts = _parts(pieces, order, finder, start)
     if not gaps:
         return _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate)
-    meter = CoverageMeter(world, 2.0 * radius, radius, "swath", target=target)
-    cov = meter.add(np.vstack([p.points for p in parts]))
-    extra = _gap_pieces(world, cov, meter, parts, start)
-    if extra:
+    for _ in range(GAP_ROUNDS):
+        meter = CoverageMeter(world, 2.0 * radius, radius, "swath", target=target)
+        cov = meter.add(np.vstack([p.points for p in parts]))
+        extra = _gap_pieces(world, cov, meter, parts, start)
+        if not extra:
+            break
         pieces = pieces + extra
         order, estimate = _order(pieces, finder, start)
         parts = _parts(pieces, order, finder, start)
+    else:
         cov = CoverageMeter(world, 2.0 * radius, radius, "swath", target=target).add(np.vstack([p.points for p in parts]))
     return _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate, coverage_pct=cov.percent)
 
+
+#: Rounds of gap visits: the tour through the first points can leave patches of its own.
+GAP_ROUNDS = 2
 
 #: Lane directions tried when none is given, degrees apart (on the grid).
 DIRECTION_STEP_DEG = 10.0
