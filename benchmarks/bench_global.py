@@ -51,7 +51,7 @@ WORLDS: dict[str, tuple[Path, Path, list[str]]] = {
 def run(name: str, layout: str) -> dict[str, Any]:
     area, chart, extra = WORLDS[name]
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = ["usvplan", "plan", str(area), "--chart", str(chart), "--spacing", "283", "--sweep", layout, *extra,
+        cmd = [sys.executable, "-m", "usvplan", "plan", str(area), "--chart", str(chart), "--spacing", "283", "--sweep", layout, *extra,
                "--out", tmp, "--no-map", "-q"]
         t = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True)

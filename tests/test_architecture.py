@@ -38,6 +38,7 @@ LAYERS: list[set[str]] = [
     {"usvplan.cli.app", "usvplan.cli.messages", "usvplan.cli.options"},
     {"usvplan.cli.chart", "usvplan.cli.plan"},
     {"usvplan.cli"},
+    {"usvplan.__main__"},
 ]
 
 MAX_FUNCTION_LINES = 80

@@ -94,7 +94,7 @@ def test_adding_legs_agrees_with_a_fresh_measure_on_random_worlds(tiny_world, se
     sides = rng.uniform(20, 150, (12, 2))
     islands = [box(x, y, x + dx, y + dy) for (x, y), (dx, dy) in zip(corners, sides, strict=True)]
     w = tiny_world(area=box(0, 0, 1000, 800), obstacles=islands, resolution=4.0, margin=100.0, safety=0.0)
-    meter = CoverageMeter(w, spacing_m=120.0, sensor_range_m=85.0, min_missed_m2=400.0)
+    meter = CoverageMeter(w, spacing_m=120.0, sensor_range_m=60.0 * math.sqrt(2.0), min_missed_m2=400.0)  # W = S = 120 m
     searched = np.zeros(w.spec.shape, dtype=bool)
     at = rng.uniform(-50, 1050, 2)
     for _ in range(4):

@@ -107,3 +107,43 @@ def test_a_smoothed_corner_is_that_curve_with_the_cut_for_the_radius(tiny_world)
     expected = quadratic_bezier((50.5 - cut, 50.5), (50.5, 50.5), (50.5, 50.5 + cut), n)
     assert np.allclose(out[1:-1], expected, atol=1e-9)
     assert stats.min_radius_m == pytest.approx(8.0)
+
+
+def _turn_radii(route: np.ndarray) -> np.ndarray:
+    """Radius of the circle through each three consecutive points, metres (inf on a straight)."""
+    a, b, c = route[:-2], route[1:-1], route[2:]
+    ab, bc, ca = (np.hypot(*(q - p).T) for p, q in ((a, b), (b, c), (c, a)))
+    cross = np.abs((b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0])
+    with np.errstate(divide="ignore"):
+        return np.where(cross > 1e-9, ab * bc * ca / (2.0 * cross), np.inf)
+
+
+def test_a_hook_of_a_cell_at_a_lane_end_is_joined_and_turned_within_the_radius(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    # A lane east, a 6 m hook where the transit arrives, and on north: with the
+    # hook each corner is turned on the spot; joined, one fillet of the radius.
+    w = tiny_world(area=box(0, 0, 400, 400), safety=0.0, margin=20.0)
+    grid = FollowGrid(w.spec, w.free)
+    route = np.array([[20.5, 100.5], [300.5, 100.5], [304.5, 104.5], [304.5, 380.5]])
+    kept, _, kept_stats = smooth_spans(route, [], grid, radius_m=15.0)  # bypasses only: nothing merged
+    out, _, stats = smooth_spans(route, [], grid, radius_m=15.0, every_corner=True)
+    assert stats.tight == 0 and stats.sharp == 0
+    assert _turn_radii(out).min() >= 15.0 - 0.5
+    # The joined corner is where the lane's line meets the leg north: the lane keeps its line.
+    assert np.allclose(out[:, 1][out[:, 0] < 280], 100.5)
+    assert np.hypot(*(out[1:] - out[:-1]).T).sum() == pytest.approx(280 + 280 + 4 + 15 * (math.pi / 2 - 2), abs=1.0)
+    assert kept_stats.tight == 0  # not asked to smooth those corners at all
+    assert np.array_equal(kept, route)
+
+
+def test_a_hook_is_kept_where_joining_it_would_cut_through_an_obstacle(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    # The lane's end reaches round a rock: joining the hook would cross it.
+    w = tiny_world(area=box(0, 0, 400, 400), obstacles=[box(296, 92, 303, 99)], safety=0.0, margin=20.0)
+    grid = FollowGrid(w.spec, w.free)
+    route = np.array([[20.5, 100.5], [300.5, 100.5], [305.5, 94.5], [305.5, 20.5]])
+    assert not grid.clear((300.5, 100.5), (305.5, 20.5))
+    out, _, stats = smooth_spans(route, [], grid, radius_m=15.0, every_corner=True)
+    assert all(grid.clear(tuple(p), tuple(q)) for p, q in zip(out[:-1], out[1:]))
+    assert stats.tight >= 1  # the route says so: it could not turn within the radius there
+    # Both corners are still sailed round (within a cut of a metre or so), the lane to its end.
+    assert min(np.hypot(*(out - [300.5, 100.5]).T)) < 1.0
+    assert min(np.hypot(*(out - [305.5, 94.5]).T)) < 1.0

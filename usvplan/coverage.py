@@ -1,9 +1,12 @@
 """Coverage of the search: what the route searched, what it missed, and the IAMSAR figures.
 
 The searched area is the water within the footprint's radius of the route
-as sailed: D/2, half the track spacing, for the sensor's inner square
-(``swath``, the default), or the sensor's full range R (``disk``), inside
-the search area, on reachable water (connected to the area's sea).
+as sailed: half the sweep width W (IAMSAR's W, ``--sweep-width``; by
+default what the sensor sweeps: its inner square's side R sqrt(2) for the
+``swath``, the default, or its disk's diameter 2 R for ``disk``), inside
+the search area, on reachable water (connected to the area's sea). A track
+spacing S wider than W leaves strips between the lanes unsearched, and the
+coverage falls as the coverage factor C = W / S does.
 
 It is measured on the grid: the route, thinned to a quarter cell, is cut
 into chunks of 32 points, each chunk's footprint (the chunk buffered by the
@@ -50,14 +53,16 @@ FOOTPRINTS: tuple[Footprint, ...] = ("swath", "disk")
 _CHUNK = 32
 
 
-def footprint_radius(footprint: Footprint, spacing_m: float, sensor_range_m: float) -> float:
-    """Radius of the searched band round the route, metres."""
-    return spacing_m / 2.0 if footprint == "swath" else sensor_range_m
-
-
-def sweep_width(footprint: Footprint, sensor_range_m: float) -> float:
-    """Sweep width W, metres: the inner square's side, or the sensor disk's diameter."""
+def sweep_width(footprint: Footprint, sensor_range_m: float, given_m: float | None = None) -> float:
+    """Sweep width W, metres: as given (``--sweep-width``), else the inner square's side (swath) or the sensor disk's diameter."""
+    if given_m is not None:
+        return given_m
     return sensor_range_m * math.sqrt(2.0) if footprint == "swath" else 2.0 * sensor_range_m
+
+
+def footprint_radius(footprint: Footprint, sensor_range_m: float, sweep_width_m: float | None = None) -> float:
+    """Radius of the searched band round the route, metres: half the sweep width W."""
+    return sweep_width(footprint, sensor_range_m, sweep_width_m) / 2.0
 
 
 def pod_inverse_cube(c: float) -> float:
@@ -210,6 +215,10 @@ class CoverageMeter:
     target
         The water to search, when already known (it is what ``vehicle_water``
         gives; a plan measures itself several times).
+    sweep_width_m
+        IAMSAR's sweep width W, metres (``--sweep-width``): the footprint is
+        the band W/2 either side of the route; ``None`` for what the sensor
+        gives (R sqrt(2) for the swath, 2 R for the disk).
     """
 
     def __init__(
@@ -221,12 +230,14 @@ class CoverageMeter:
         min_missed_m2: float | None = None,
         vehicle_water: Mask | None = None,
         target: Mask | None = None,
+        sweep_width_m: float | None = None,
     ) -> None:
         self.world = world
         self.spacing_m = spacing_m
         self.sensor_range_m = sensor_range_m
         self.footprint: Footprint = footprint
-        self.radius_m = footprint_radius(footprint, spacing_m, sensor_range_m)
+        self.sweep_width_m = sweep_width(footprint, sensor_range_m, sweep_width_m)
+        self.radius_m = self.sweep_width_m / 2.0
         self.min_missed_m2 = min_missed_m2 if min_missed_m2 is not None else self.radius_m**2 / 4.0
         # The water to search: reachable water in the area, and, given where
         # the vehicle can be, only what its footprint can reach from there.
@@ -314,7 +325,7 @@ class CoverageMeter:
         polys.sort(key=lambda g: (-g.area, g.centroid.x, g.centroid.y))
         water, reachable = self.world.water_cells
         target = int(np.count_nonzero(self.target)) if self.target is not self.world.searchable else reachable
-        w = sweep_width(self.footprint, self.sensor_range_m)
+        w = self.sweep_width_m
         c = w / self.spacing_m
         return Coverage(
             footprint=self.footprint,

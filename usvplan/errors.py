@@ -20,6 +20,9 @@ EXIT_OK = 0
 EXIT_FAILURE = 1
 EXIT_USAGE = 2
 EXIT_COVERAGE = 3
+#: A run stopped by SIGINT or SIGTERM (128 + the signal, as shells report them).
+EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
 
 
 class UsvplanError(Exception):
@@ -109,6 +112,10 @@ class GridTooLargeError(InputError):
 
 class AreaOnLandError(InputError):
     """The search area holds no free water cell."""
+
+
+class UnknownCoversAreaError(InputError):
+    """The unknown obstacles leave no water of the search area to sail (the CLI names their file)."""
 
 
 class PlanningError(UsvplanError):

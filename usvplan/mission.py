@@ -14,7 +14,7 @@ import numpy as np
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.avoid import PLANNERS
-from usvplan.coverage import FOOTPRINTS, Coverage, Footprint
+from usvplan.coverage import FOOTPRINTS, Coverage, Footprint, footprint_radius
 from usvplan.geometry import XY, Points, length
 from usvplan.metrics import Clearance, Excursion, Smoothness
 from usvplan.params import (
@@ -60,6 +60,9 @@ class MissionParams:
     seed
         Seed for planners that draw random numbers (recorded in the report
         even when unused, so a run can be repeated exactly).
+    sweep_width_m
+        IAMSAR's sweep width W, metres: coverage is measured on a band W/2
+        either side of the route; ``None`` for what the sensor gives.
     """
 
     sweep: SweepParams
@@ -72,6 +75,7 @@ class MissionParams:
     min_missed_m2: float | None = None
     turn_radius_m: float | None = None
     seed: int = 0
+    sweep_width_m: float | None = None
 
     def __post_init__(self) -> None:
         require_choice(self.planner, frozenset(PLANNERS), "planner")
@@ -80,6 +84,13 @@ class MissionParams:
             require_non_negative(self.min_missed_m2, "min_missed_m2")
         if self.turn_radius_m is not None:
             require_positive(self.turn_radius_m, "turn_radius_m")
+        if self.sweep_width_m is not None:
+            require_positive(self.sweep_width_m, "sweep_width_m")
+
+    @property
+    def footprint_radius_m(self) -> float:
+        """Half the sweep width, metres: the band either side of the route that coverage counts."""
+        return footprint_radius(self.footprint, self.sensor.range_m, self.sweep_width_m)
 
     @property
     def aimed_turn_radius_m(self) -> float:

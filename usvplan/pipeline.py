@@ -32,7 +32,8 @@ from shapely.geometry import GeometryCollection, LineString
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.avoid import SMOOTHED, AvoidContext, Avoider, make_avoider
-from usvplan.coverage import Coverage, CoverageMeter, footprint_radius
+from usvplan.coverage import Coverage, CoverageMeter
+from usvplan.errors import UnknownCoversAreaError
 from usvplan.fill import gap_targets
 from usvplan.geometry import XY, Mask, Points, as_points, bearing_deg
 from usvplan.grid.dilate import edge_band
@@ -57,9 +58,6 @@ from usvplan.world import GridWorld, ObstacleSet
 __all__ = ["Mission", "MissionParams", "plan_mission", "sail_line", "true_world"]
 
 Progress = Callable[[str, int, int], None]
-
-#: Coverage the smoothed corners may lose against the chart-aware plan's own measure, percentage points.
-SMOOTHING_LOSS_PCT = 0.5
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,6 +100,8 @@ def true_world(world: GridWorld, unknown: BaseGeometry | None, sensor_range_m: f
     if parts:
         safe &= ~unknown_set.within(spec, world.safety_m, whole_cells=world.clearance == "cells") & ~unknown_cells
         near |= unknown_set.within(spec, sensor_range_m)
+        if (world.safe & world.area_mask).any() and not (safe & world.area_mask).any():
+            raise UnknownCoversAreaError("cover all the search area's water: none is left to sail at the safety distance")
     return TrueWorld(obstacle=obstacle, safe=safe, near=near, unknown=unknown_set)
 
 
@@ -167,8 +167,8 @@ def plan_mission(
     """
     times = StageTimes()
     with times.stage("sweep"):
-        radius = footprint_radius(params.footprint, params.sweep.spacing_m, params.sensor.range_m)
-        plan = plan if plan is not None else lay(area, world, params.sweep, radius)
+        # The layout plans its own lanes' band, S/2: a wider spacing than the sweep width is the user's choice.
+        plan = plan if plan is not None else lay(area, world, params.sweep, params.sweep.spacing_m / 2.0)
     with times.stage("true_world"):
         avoider, sw = vehicle_world(world, true_world(world, unknown, params.sensor.range_m), params)
     with times.stage("simulate"):
@@ -180,14 +180,15 @@ def plan_mission(
         final = smoother.smooth(raw)
     with times.stage("coverage"):
         meter = CoverageMeter(
-            world, params.sweep.spacing_m, params.sensor.range_m, params.footprint, params.min_missed_m2, vehicle_water=sw.reachable
+            world, params.sweep.spacing_m, params.sensor.range_m, params.footprint, params.min_missed_m2,
+            vehicle_water=sw.reachable, sweep_width_m=params.sweep_width_m,
         )
         cov = meter.add(final.points)
     fill = GapFill()
     with times.stage("fill"):
         planned = plan.layout == "cells"
         filled = None
-        if params.fill and cov.missed_count and not _as_planned(plan, cov):
+        if params.fill and cov.missed_count and not _as_planned(plan, sim):
             filled = fill_gaps(world, sw, avoider, meter, cov, sim, smoother, planned)
     if filled is not None:
         sim, raw, final = filled.sim, raw.extend(filled.raw), final.extend(filled.final)
@@ -274,13 +275,14 @@ def fill_gaps(
     return Filled(sim=sim, raw=raw, final=smoother.smooth(raw), points=points)
 
 
-def _as_planned(plan: SweepPlan, cov: Coverage) -> bool:
-    """Whether the sailed route searched what the chart-aware plan meant to (it already visits the gaps it leaves).
+def _as_planned(plan: SweepPlan, sim: SimResult) -> bool:
+    """Whether the vehicle sailed the chart-aware plan as laid (it already visits the gaps it leaves).
 
-    Gap-filling after the simulation is then for what the plan could not
-    know: obstacles met that sent the vehicle elsewhere.
+    Gap-filling after the simulation is then only for what the plan could
+    not know: obstacles met that sent the vehicle elsewhere, legs it could
+    not sail.
     """
-    return plan.planned_coverage_pct is not None and cov.percent >= plan.planned_coverage_pct - SMOOTHING_LOSS_PCT
+    return plan.layout == "cells" and not sim.bypasses and all(r.status == "sailed" for r in sim.legs)
 
 
 def _planned_ways(sw: SimWorld, start: XY, points: list[XY]) -> list[XY]:

@@ -306,16 +306,73 @@ class _Positions:
 
 
 def mission_warnings(m: Mission) -> tuple[str, ...]:
-    """What the coordinator must know of the plan itself: lanes and legs not sailed, bypasses that failed."""
-    out = []
-    for lane in m.plan.lanes:
-        if lane.skipped is not None:
-            out.append(f"lane {lane.number} skipped: {lane.skipped}")
+    """What the coordinator must know of the plan itself: where it falls short of what was asked.
+
+    Lanes and legs not sailed; the route closer to an obstacle than
+    ``--safety``; turns the vehicle cannot make within its radius; a
+    spacing wider than the sweep width; a launch position not used; water
+    cut off or out of reach over 1 % of the area's water; coverage short.
+    """
+    out = [f"lane {lane.number} skipped: {lane.skipped}" for lane in m.plan.lanes if lane.skipped is not None]
     for r in m.sim.legs:
         if r.status in ("skipped", "stopped", "partial"):
-            what = f"lane {r.lane}" if r.lane is not None else f"transit leg {r.index}"
+            what = f"lane {r.lane}" if r.lane is not None else f"{r.kind} leg {r.index}"
             out.append(f"{what} {r.status}: {r.reason}")
+    out += _clearance_warnings(m) + _turn_warnings(m) + _coverage_warnings(m) + _start_warnings(m)
     return tuple(out)
+
+
+def _clearance_warnings(m: Mission) -> list[str]:
+    cl = m.metrics.clearance
+    if cl.min_m >= m.world.safety_m - 1e-6:
+        return []
+    keeps = "" if m.params.planner in ("improved", "expanded") else f" (the {m.params.planner} planner sails on contact)"
+    return [f"the route comes {cl.min_m:.1f} m from an obstacle, closer than the safety distance {m.world.safety_m:g} m{keeps}"]
+
+
+def _turn_warnings(m: Mission) -> list[str]:
+    changes = course_changes_deg(as_points(m.route))
+    sharpest = float(changes.max()) if len(changes) else 0.0
+    st = m.smoothing
+    r = m.turn_radius_m
+    if st is None:
+        if sharpest > 30.0:
+            return [f"the route is not smoothed: it turns up to {sharpest:.0f} degrees on the spot at its corners "
+                    f"(the vehicle's turning radius is {r:.1f} m)"]
+        return []
+    if st.tight or st.min_radius_m < r - 1e-6:
+        return [f"{max(st.tight, 1)} corner(s) of the route turn tighter than the turning radius {r:.1f} m "
+                f"(tightest {st.min_radius_m:.1f} m, sharpest turn {sharpest:.0f} degrees)"]
+    return []
+
+
+def _coverage_warnings(m: Mission) -> list[str]:
+    cov = m.coverage
+    out = []
+    s, w = cov.spacing_m, cov.sweep_width_m
+    if s > w * 1.001:
+        out.append(f"the track spacing {s:g} m is wider than the sweep width {w:.1f} m: coverage factor "
+                   f"C = {w / s:.2f}, strips between the lanes are not searched")
+    water = cov.reachable_water_m2 + cov.unreachable_water_m2 + cov.out_of_reach_m2
+    for figure, what in (
+        (cov.unreachable_water_m2, "is cut off from the area's sea on the chart(s) and not searched"),
+        (cov.out_of_reach_m2, "is out of the vehicle's reach at this safety distance (beyond channels narrower "
+                              "than twice it) and not searched"),
+    ):
+        if water > 0 and figure > 0.01 * water:
+            out.append(f"{figure / 1e6:.3f} km2 ({100 * figure / water:.1f} %) of the area's water {what}")
+    return out
+
+
+def _start_warnings(m: Mission) -> list[str]:
+    start = m.params.sweep.start
+    if start is None:
+        return []
+    first = m.sim.path[0] if m.sim.path else None
+    if first is None or math.dist(first, start) > m.world.spec.resolution:
+        return ["the launch position (--start) is on land, beyond the safety distance's reach or off the grid: "
+                "not used; the route begins at the commence search point"]
+    return []
 
 
 def build_report(mission: Mission, info: RunInfo, runtime_s: float, route_names: Sequence[str] = ()) -> Report:

@@ -41,6 +41,9 @@ MIN_TURN_DEG = 3.0
 FILLET_DEG = 60.0
 #: ...and those turning this much or more, a U-turn where it does not.
 REVERSAL_DEG = 150.0
+#: Two corners on a leg shorter than the shortest leg (see :func:`merge_short_legs`) are joined only by
+#: turning an outer leg no longer than this many shortest legs.
+LEG_TURNS = 4.0
 
 
 def bernstein(n: int, i: int, k: npt.ArrayLike) -> npt.NDArray[np.float64]:
@@ -89,12 +92,15 @@ class SmoothStats:
     min_radius_m
         Tightest radius of the curves, metres (0 with a sharp corner that
         turns, ``inf`` with none).
+    tight
+        Corners turned tighter than the radius aimed for (sharp ones included).
     """
 
     corners: int
     relaxed: int
     sharp: int
     min_radius_m: float
+    tight: int = 0
 
     def merged(self, more: SmoothStats) -> SmoothStats:
         """What this and ``more`` did together."""
@@ -103,6 +109,7 @@ class SmoothStats:
             relaxed=self.relaxed + more.relaxed,
             sharp=self.sharp + more.sharp,
             min_radius_m=min(self.min_radius_m, more.min_radius_m),
+            tight=self.tight + more.tight,
         )
 
 
@@ -141,9 +148,12 @@ class _Tally:
     relaxed: int = 0
     sharp: int = 0
     min_radius_m: float = math.inf
+    tight: int = 0
 
     def stats(self) -> SmoothStats:
-        return SmoothStats(corners=self.corners, relaxed=self.relaxed, sharp=self.sharp, min_radius_m=self.min_radius_m)
+        return SmoothStats(
+            corners=self.corners, relaxed=self.relaxed, sharp=self.sharp, min_radius_m=self.min_radius_m, tight=self.tight
+        )
 
 
 def _corner_curve(
@@ -185,10 +195,13 @@ def _corner_curve(
         chain = [prev] + curve + [q]
         if all(grid.clear(chain[j], chain[j + 1]) for j in range(len(chain) - 1)):
             tally.relaxed += attempt > 0
-            tally.min_radius_m = min(tally.min_radius_m, apex_radius(cut, turn))
+            apex = apex_radius(cut, turn)
+            tally.tight += apex < radius_m - 1e-6
+            tally.min_radius_m = min(tally.min_radius_m, apex)
             return curve
         cut /= 2.0
     tally.sharp += 1
+    tally.tight += 1
     tally.min_radius_m = 0.0
     return None
 
@@ -237,6 +250,77 @@ def _reversal(prev: XY, v: XY, q: XY, u: XY, grid: FollowGrid, radius_m: float) 
     return None
 
 
+def merge_short_legs(
+    points: list[XY], in_span: npt.NDArray[np.bool_], grid: FollowGrid, min_leg_m: float
+) -> tuple[list[XY], npt.NDArray[np.bool_], npt.NDArray[np.int64]]:
+    """Join the two corners of each leg shorter than ``min_leg_m`` into one, where the new legs are clear.
+
+    Grid paths and lane ends leave hooks and jogs of a cell or two (a lane
+    reached a few metres past where the transit arrives, a gap point touched
+    and left): no curve of the turning radius fits on such a leg, so each
+    corner would be turned on the spot. One corner in their place, where
+    the outer legs meet (or at one end of the short leg, when they meet
+    far off), moves the route by no more than ``min_leg_m`` and leaves room for
+    a fillet or a U-turn. Lanes keep their lines (see :func:`_joined_corners`). The first and last points and the bypasses' corners (``in_span``)
+    stay as they are.
+
+    Returns
+    -------
+    points, in_span, index
+        The new corners, which of them are in a bypass, and for each old
+        point the index of the one standing for it.
+    """
+    pts = list(points)
+    span = list(bool(v) for v in in_span)
+    members: list[list[int]] = [[k] for k in range(len(pts))]
+    i = 1
+    while i < len(pts) - 2:
+        if span[i] or span[i + 1] or math.dist(pts[i], pts[i + 1]) >= min_leg_m:
+            i += 1
+            continue
+        x = next((c for c in _joined_corners(pts[i - 1], pts[i], pts[i + 1], pts[i + 2], min_leg_m)
+                  if grid.clear(pts[i - 1], c) and grid.clear(c, pts[i + 2])), None)
+        if x is None:
+            i += 1
+            continue
+        pts[i : i + 2] = [x]
+        span[i : i + 2] = [False]
+        members[i : i + 2] = [members[i] + members[i + 1]]
+        i = max(1, i - 1)  # the joined corner may now sit on a short leg behind it
+    index = np.zeros(len(points), dtype=np.int64)
+    for new, olds in enumerate(members):
+        index[olds] = new
+    return pts, np.asarray(span, dtype=bool), index
+
+
+def _joined_corners(a: XY, v: XY, w: XY, b: XY, reach_m: float) -> list[XY]:
+    """Where one corner could stand for ``v`` and ``w`` (the short leg between ``a -> v`` and ``w -> b``), best first.
+
+    Where the outer legs' lines meet, when that is within ``reach_m`` of the
+    leg (the route keeps both courses); else ``v`` or ``w``, where the outer
+    leg that must turn to meet it is short (no longer than ``LEG_TURNS``
+    times ``reach_m``). Never the leg's middle: moving a lane's end sideways
+    turns the whole lane and opens a wedge between it and the next.
+    """
+    mid = ((v[0] + w[0]) / 2.0, (v[1] + w[1]) / 2.0)
+    out: list[XY] = []
+    d1 = (v[0] - a[0], v[1] - a[1])
+    d2 = (b[0] - w[0], b[1] - w[1])
+    den = d1[0] * d2[1] - d1[1] * d2[0]
+    if abs(den) > 1e-9 * math.hypot(*d1) * math.hypot(*d2):
+        t = ((w[0] - v[0]) * d2[1] - (w[1] - v[1]) * d2[0]) / den
+        x = (v[0] + t * d1[0], v[1] + t * d1[1])
+        if t > -1e-9 and math.dist(x, mid) <= reach_m:
+            out.append(x)
+    # Keeping v turns the leg w -> b about b, keeping w turns a -> v about a: only a
+    # short leg may turn (a lane turned about its far end leaves a wedge unsearched).
+    if math.dist(w, b) <= LEG_TURNS * reach_m:
+        out.append(v)
+    if math.dist(a, v) <= LEG_TURNS * reach_m:
+        out.append(w)
+    return out
+
+
 def smooth_spans(
     route: Points, spans: list[tuple[int, int]], grid: FollowGrid, radius_m: float, every_corner: bool = False
 ) -> tuple[Points, list[tuple[int, int]], SmoothStats]:
@@ -267,10 +351,14 @@ def smooth_spans(
     in_span = np.zeros(len(route), dtype=bool)
     for a, b in spans:
         in_span[max(a, 1) : min(b, len(route) - 2) + 1] = True
+    pts_in = [(float(x), float(y)) for x, y in route]
+    if every_corner:
+        pts_in, in_span, index = merge_short_legs(pts_in, in_span, grid, max(2.0 * radius_m, 2.0 * grid.spec.resolution))
+        spans = [(int(index[a]), int(index[b])) for a, b in spans]
+        route = np.asarray(pts_in, dtype=np.float64)
     corner_at = in_span.copy()
     if every_corner:
         corner_at[1:-1] = True
-    pts_in = [(float(x), float(y)) for x, y in route]
     out: list[XY] = [pts_in[0]]
     # Index, in the smoothed route, of the first and last point standing for each input point.
     first_of = np.zeros(len(route), dtype=np.int64)

@@ -7,7 +7,8 @@ reporting and the exit codes:
 * 0 success;
 * 1 a planning failure (or an unexpected error);
 * 2 a bad argument or input file;
-* 3 the plan covers less than ``--min-coverage``.
+* 3 the plan covers less than ``--min-coverage``;
+* 130 and 143 stopped by SIGINT or SIGTERM (earlier outputs are left as they were).
 
 Messages go to stderr as ``usvplan: error: ...`` or ``usvplan: warning: ...``,
 one line each; stdout carries only data (``--json``, ``-o -``). Set
@@ -17,6 +18,7 @@ one line each; stdout carries only data (``--json``, ``-o -``). Set
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import traceback
 import warnings
@@ -27,6 +29,8 @@ from usvplan.cli.app import app, echo_err
 from usvplan.cli.options import option_name
 from usvplan.errors import (
     EXIT_FAILURE,
+    EXIT_INTERRUPTED,
+    EXIT_TERMINATED,
     EXIT_USAGE,
     ParameterError,
     UsvplanError,
@@ -61,9 +65,29 @@ def _usage_message(exc: Exception) -> str:
     return f"{message} (see usvplan --help)"
 
 
+class Terminated(BaseException):
+    """SIGTERM arrived: unwound like an interrupt, so that staged outputs are removed and earlier ones kept."""
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise Terminated()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; return the exit code (the console script exits with it)."""
     args = list(sys.argv[1:] if argv is None else argv)
+    try:
+        previous = signal.signal(signal.SIGTERM, _terminate)
+    except ValueError:  # not the main thread: leave signals alone
+        previous = None
+    try:
+        return _run(args)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _run(args: list[str]) -> int:
     with warnings.catch_warnings():
         warnings.simplefilter("always", UsvplanWarning)
         warnings.showwarning = _show_warning
@@ -77,7 +101,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return exc.exit_code
         except KeyboardInterrupt:
             echo_err("usvplan: interrupted")
-            return 130
+            return EXIT_INTERRUPTED
+        except Terminated:
+            echo_err("usvplan: terminated")
+            return EXIT_TERMINATED
         except Exception as exc:
             kinds = _click_kinds(exc)
             if "Exit" in kinds:

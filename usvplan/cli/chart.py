@@ -82,6 +82,8 @@ def chart_command(
         say.info(f"{c.source}: {c.description}")
     for note in loaded.notes:
         say.info(note)
+    for line in loaded.warnings():
+        say.warn(line)
     with outputs.transaction():
         write_grid_tiff(outputs.stage(output), loaded.world, grid)
         if png is not None:

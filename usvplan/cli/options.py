@@ -359,6 +359,7 @@ OPTION_OF = {
     "planner": "--planner",
     "layout": "--sweep",
     "footprint": "--footprint",
+    "sweep_width_m": "--sweep-width",
     "min_coverage_pct": "--min-coverage",
     "max_route_points": "--max-route-points",
     "band": "--band",

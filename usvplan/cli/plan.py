@@ -25,7 +25,13 @@ from usvplan.cli import options as o
 from usvplan.cli.app import app, echo_err
 from usvplan.cli.messages import Messages
 from usvplan.crs import WGS84, grid_bearing_of_true_north, to_crs
-from usvplan.errors import EXIT_COVERAGE, ParameterError, UsvplanWarning
+from usvplan.errors import (
+    EXIT_COVERAGE,
+    FileInputError,
+    ParameterError,
+    UnknownCoversAreaError,
+    UsvplanWarning,
+)
 from usvplan.geometry import XY
 from usvplan.io.atomic import OutputSet
 from usvplan.io.inputs import LoadedWorld, WorldRequest, load_world
@@ -56,6 +62,7 @@ Sweep = Annotated[str, _opt("--sweep", metavar="cells|lanes", help="Layout: cell
 Planner = Annotated[str, _opt("--planner", metavar="NAME", help=f"Obstacle avoider: {', '.join(sorted(PLANNERS))}.")]
 NoSmooth = Annotated[bool, _opt("--no-smooth", help="Do not smooth the improved planner's bypasses with Bezier curves.")]
 TurnRadius = Annotated[float | None, _opt("--turn-radius", metavar="M", panel=VEHICLE, help="Turning radius the smoothing aims for and the report checks, metres. Default: speed / turn rate.")]
+SweepWidth = Annotated[float | None, _opt("--sweep-width", metavar="M", help="Sweep width W (IAMSAR), metres: coverage counts a band W/2 either side of the route. Default: what the sensor sweeps (range x sqrt(2) for the swath, 2 x range for the disk).")]
 Footprint = Annotated[str, _opt("--footprint", metavar="swath|disk", help="Coverage footprint: swath (D/2 either side of the route, the sensor's inner square) or disk (the sensor's full range R).")]
 NoFill = Annotated[bool, _opt("--no-fill", help="Do not sail gap-filling legs to water the pattern missed.")]
 MinCoverage = Annotated[float | None, _opt("--min-coverage", metavar="PCT", help="Exit with status 3 when the plan covers less than PCT percent of the reachable water (the files are still written).")]
@@ -106,6 +113,7 @@ def plan_command(
     no_smooth: NoSmooth = False,
     turn_radius: TurnRadius = None,
     footprint: Footprint = "swath",
+    sweep_width: SweepWidth = None,
     no_fill: NoFill = False,
     min_coverage: MinCoverage = None,
     seed: Seed = 0,
@@ -131,7 +139,7 @@ def plan_command(
     say = Messages(quiet=quiet, verbose=verbose)
     params = mission_params(spacing=spacing, angle=angle, sweep=sweep, sensor_range=world.sensor_range, speed=speed,
                             turn_rate=turn_rate, planner=planner, smooth=not no_smooth, fill=not no_fill,
-                            footprint=footprint, turn_radius=turn_radius, seed=seed)
+                            footprint=footprint, sweep_width=sweep_width, turn_radius=turn_radius, seed=seed)
     files = PlanFiles(folder=out, geojson=output, map=not no_map)
     gpx = GpxOptions(max_route_points=max_route_points, time=parse_time(start_time))
     check_percent(min_coverage)
@@ -152,7 +160,7 @@ def plan_command(
 
 def mission_params(
     *, spacing: float | None, angle: float | None, sweep: str, sensor_range: float, speed: float, turn_rate: float,
-    planner: str, smooth: bool, fill: bool, footprint: str, turn_radius: float | None, seed: int,
+    planner: str, smooth: bool, fill: bool, footprint: str, sweep_width: float | None, turn_radius: float | None, seed: int,
 ) -> MissionParams:
     """The mission's parameters from the options (launch position and true north are placed once the world is loaded)."""
     sensor = SensorParams(range_m=sensor_range)
@@ -170,6 +178,7 @@ def mission_params(
         footprint=footprint,  # type: ignore[arg-type]  # validated by MissionParams
         turn_radius_m=turn_radius,
         seed=seed,
+        sweep_width_m=sweep_width,
     )
 
 
@@ -180,10 +189,17 @@ def _plan(
     with _recorded_warnings() as notes:
         with say.status("reading and rasterising the charts"):
             loaded = load_world(request)
-        unknown_geom = read_obstacle_polygons(unknown, loaded.crs, loaded.spec.bounds) if unknown is not None else None
+        unknown_geom = (
+            read_obstacle_polygons(unknown, loaded.crs, loaded.spec.bounds, request.chart_options.enc.hazard_radius_m)
+            if unknown is not None
+            else None
+        )
         params = _placed(params, loaded, start_lonlat)
         with say.progress("planning") as progress:
-            mission = plan_mission(loaded.world, loaded.area_local, params, unknown_geom, progress=progress)
+            try:
+                mission = plan_mission(loaded.world, loaded.area_local, params, unknown_geom, progress=progress)
+            except UnknownCoversAreaError as exc:
+                raise FileInputError(str(unknown), f"these obstacles {exc}") from None
     info = _run_info(loaded, request.charts, unknown, notes, mission)
     for line in info.warnings:
         say.warn(line)
@@ -230,7 +246,7 @@ def _run_info(loaded: LoadedWorld, charts: tuple[str, ...], unknown: Path | None
         unknown=None if unknown is None else str(unknown),
         crs=loaded.crs,
         chart_descriptions=tuple(f"{ch.source}: {ch.description}" for ch in loaded.charts) + loaded.notes,
-        warnings=tuple(notes) + mission_warnings(m),
+        warnings=tuple(notes) + loaded.warnings() + mission_warnings(m),
     )
 
 

@@ -12,9 +12,10 @@ import math
 from dataclasses import dataclass, field
 
 from pyproj import CRS
+from shapely.geometry import box
 from shapely.geometry.base import BaseGeometry
 
-from usvplan.chart import Chart
+from usvplan.chart import Chart, VectorChart
 from usvplan.crs import parse_crs, utm_crs_for
 from usvplan.errors import AreaOnLandError, FileInputError, GridTooLargeError
 from usvplan.grid.spec import GridSpec, grid_spec_for
@@ -72,6 +73,10 @@ class LoadedWorld:
     spec_margin_m: float = 0.0
     notes: tuple[str, ...] = ()
 
+    def warnings(self) -> tuple[str, ...]:
+        """Where the world speaks less for the area than a search needs (see :func:`world_warnings`)."""
+        return world_warnings(self)
+
 
 def local_crs_for(area: AreaInput, crs: str | None) -> CRS:
     """The planning CRS: the user's, or the UTM zone of the area's centroid."""
@@ -120,6 +125,35 @@ def load_world(req: WorldRequest, widen: bool = True) -> LoadedWorld:
         return loaded
     note = f"grid margin widened to {margin:g} m: {gained / 1e6:.3f} km2 of the area's water joins the rest only beyond the area"
     return dataclasses.replace(wider, notes=(note,))
+
+
+#: Shares of the area above which the world warns: land (or obstacles), no chart data, beyond a vector chart's data.
+LAND_SHARE, NODATA_SHARE, BEYOND_SHARE = 0.5, 0.05, 0.05
+
+
+def world_warnings(loaded: LoadedWorld) -> tuple[str, ...]:
+    """Warnings about the world itself: an area mostly on land (the files swapped?), without data, beyond a chart's data."""
+    out = []
+    stats = loaded.world.stats()
+    area = stats.area_m2
+    if area <= 0:
+        return ()
+    if stats.land_m2 > LAND_SHARE * area:
+        out.append(
+            f"{100 * stats.land_m2 / area:.0f} % of the search area is land or obstacles in the chart(s): "
+            "are the area and the chart given the right way round?"
+        )
+    if stats.nodata_m2 > NODATA_SHARE * area:
+        out.append(f"{100 * stats.nodata_m2 / area:.0f} % of the search area has no chart data (treated as obstacles)")
+    for chart in loaded.charts:
+        if isinstance(chart, VectorChart) and chart.coverage is None and chart.extent is not None:
+            beyond = loaded.area_local.difference(box(*chart.extent)).area
+            if beyond > BEYOND_SHARE * area:
+                out.append(
+                    f"{chart.source}: {100 * beyond / area:.0f} % of the search area lies beyond the chart's data: "
+                    "planned as open water there (a vector chart speaks only for its extent)"
+                )
+    return tuple(out)
 
 
 def _joining_margin(req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS) -> float | None:

@@ -33,7 +33,6 @@ from usvplan.errors import ParameterError
 from usvplan.io.atomic import OutputSet
 from usvplan.io.geojson import STYLE, dumps, feature_collection
 from usvplan.io.gpx import GpxPlan, GpxWaypoint, write_gpx
-from usvplan.io.mapplot import write_map
 from usvplan.io.report_md import write_report_md
 from usvplan.mission import Mission
 from usvplan.report import Report, RunInfo, build_report, rounded
@@ -250,6 +249,9 @@ def write_plan(
         if "report.md" in targets:
             write_report_md(outputs.stage(targets["report.md"]), report)
         if "map.png" in targets:
+            # matplotlib costs a second to import: only maps need it.
+            from usvplan.io.mapplot import write_map
+
             write_map(outputs.stage(targets["map.png"]), mission, _map_title(mission, info))
     if files.geojson == "-":
         write_mission_geojson(sys.stdout, mission, crs)

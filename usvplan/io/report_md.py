@@ -102,9 +102,9 @@ def _coverage(r: Report) -> list[str]:
         "| | |",
         "|---|---|",
         f"| Water to search (reachable, within the footprint of where the vehicle can go) | {_km2(cov.reachable_water_m2)} |",
-        f"| Searched (within {cov.footprint_radius_m:g} m of the route, {cov.footprint}) | "
+        f"| Searched (within {cov.footprint_radius_m:.1f} m of the route, {cov.footprint}) | "
         f"{_km2(cov.covered_m2)}, **{_pct(cov.percent)}** |",
-        f"| Missed | {_km2(cov.missed_m2)}: {cov.missed_areas.count} patches drawn on the map, "
+        f"| Missed | {_km2(cov.missed_m2)}: {cov.missed_areas.count} patch{'' if cov.missed_areas.count == 1 else 'es'} drawn on the map, "
         f"largest {_km2(cov.missed_areas.largest_m2)} |",
         f"| Water cut off from the area's sea (not searched) | {_km2(cov.unreachable_water_m2)} |",
         f"| Water out of the vehicle's reach at this safety distance (not searched) | {_km2(cov.out_of_reach_m2)} |",
@@ -140,7 +140,7 @@ def _route(r: Report) -> list[str]:
         f"| Sharpest turn | {turning.max_turn_deg if turning.max_turn_deg is not None else '-'}° |",
         f"| Turning radius {turning.turn_radius_m:g} m held | {'yes' if turning.satisfied else 'no'} |",
         f"| Outside the search area | {(path.outside_area_length_m or 0.0) / 1000:.2f} km, at most {_m(path.outside_area_max_m)} |",
-        f"| GPX | {path.gpx_routes} chained routes, {path.gpx_route_points} points |",
+        f"| GPX | {path.gpx_routes} chained route{'' if path.gpx_routes == 1 else 's'}, {path.gpx_route_points} points |",
         "",
     ]
 

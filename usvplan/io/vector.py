@@ -201,6 +201,16 @@ def read_area(path: Source, area_crs: str | None = None, layer: str | None = Non
     """
     p = check_readable(path)
     label = "<stdin>" if p == "-" else p
+    if layer is None and p != "-":
+        layers = [n for n, t in list_vector_layers(p) if t is not None]
+        if len(layers) > 1:
+            warnings.warn(
+                f"{label}: has {len(layers)} layers ({', '.join(layers)}); the search area is read from the first, "
+                f"{layers[0]!r} (is this a chart?)",
+                UsvplanWarning,
+                stacklevel=2,
+            )
+        layer = layers[0] if layers else None
     lay = read_layer(_gdal_source(p), label, layer=layer)
     crs = lay.crs
     if area_crs is not None:
@@ -250,6 +260,7 @@ def read_vector_chart(
     window: BBox,
     layers: Sequence[str] = (),
     point_radius_m: float = 10.0,
+    clipped_extract: bool = True,
 ) -> VectorChart:
     """Read a land/coastline chart into the local CRS.
 
@@ -270,6 +281,10 @@ def read_vector_chart(
         Layers to read; empty for every layer with geometry.
     point_radius_m
         Radius of point obstacles, metres.
+    clipped_extract
+        The file may be a coastline extract clipped to a box: land along the
+        box's sides is carried on beyond them (:func:`beyond_clip_edges`).
+        Not for obstacles a user drew.
     """
     shapes = _Shapes(point_radius_m)
     extent_parts: list[BaseGeometry] = []
@@ -280,12 +295,12 @@ def read_vector_chart(
         info_crs = read_layer_crs(path, name)
         if info_crs is None:
             raise FileInputError(path, f"layer {name!r} has no CRS")
-        extent_parts.append(to_crs(box(*bounds), info_crs, local_crs))
+        extent_parts.append(to_crs(_extent_shape(bounds), info_crs, local_crs))
         src_window = bbox_in(local_crs, info_crs, window)
         lay = read_layer(path, path, layer=name, bbox=src_window)
         valid = [g if g.is_valid else make_polygonal_valid(g) if "Polygon" in g.geom_type else g
                  for g in lay.geoms if g is not None and not g.is_empty]
-        land_beyond, walls_beyond = beyond_clip_edges(valid, bounds, src_window)
+        land_beyond, walls_beyond = beyond_clip_edges(valid, bounds, src_window) if clipped_extract else ([], [])
         shapes.obstacles.extend(to_crs_many(land_beyond, info_crs, local_crs))
         shapes.walls.extend(to_crs_many(walls_beyond, info_crs, local_crs))
         for part in shapely.get_parts(shapely.get_parts(to_crs_many(valid, info_crs, local_crs))):
@@ -350,6 +365,16 @@ class _Shapes:
         return ", ".join(desc) if desc else "no features near the search area"
 
 
+def _extent_shape(bounds: BBox) -> BaseGeometry:
+    """The bounds as a box, or as the line or point they are when they have no width or height."""
+    minx, miny, maxx, maxy = bounds
+    if maxx > minx and maxy > miny:
+        return box(*bounds)
+    if maxx > minx or maxy > miny:
+        return LineString([(minx, miny), (maxx, maxy)])
+    return shapely.Point(minx, miny)
+
+
 def beyond_clip_edges(
     geoms: Sequence[BaseGeometry], bounds: BBox, window: BBox
 ) -> tuple[list[BaseGeometry], list[BaseGeometry]]:
@@ -381,7 +406,8 @@ def beyond_clip_edges(
     walls: list[BaseGeometry] = []
     for g in geoms:
         for part in shapely.get_parts(g):
-            if part.geom_type == "Polygon":
+            # A polygon that fills its own box is drawn, not clipped (a rectangle of a fish farm, a zone).
+            if part.geom_type == "Polygon" and part.area < 0.99 * shapely.box(*part.bounds).area:
                 land += edges.land_beyond(part)
             elif part.geom_type == "LineString":
                 walls += edges.walls_beyond(part)
@@ -483,13 +509,15 @@ def _clipped_collection(geoms: list[BaseGeometry], clip: Polygon) -> BaseGeometr
     return GeometryCollection(keep)
 
 
-def read_obstacle_polygons(path: Source, local_crs: CRS, window: BBox) -> BaseGeometry:
-    """Polygons of a vector file (e.g. ``--unknown`` obstacles), in the local CRS.
+def read_obstacle_polygons(path: Source, local_crs: CRS, window: BBox, point_radius_m: float = 10.0) -> BaseGeometry:
+    """Obstacles a user drew (``--unknown``), in the local CRS: polygons of any orientation, points, lines.
 
-    Lines and points are buffered by a metre so they still stop the vehicle.
+    Points become disks of ``point_radius_m`` (``--hazard-radius``); lines
+    are walls, kept as lines (the grid marks every cell they touch); rings
+    are polygons. Nothing is carried beyond the file's extent: it is not a
+    clipped coastline extract.
     """
     p = check_readable(path)
-    chart = read_vector_chart(p, local_crs, window, point_radius_m=1.0)
-    parts = list(shapely.get_parts(chart.obstacles))
-    parts += [w.buffer(1.0) for w in shapely.get_parts(chart.walls)]
-    return GeometryCollection(parts)
+    chart = read_vector_chart(p, local_crs, window, point_radius_m=point_radius_m, clipped_extract=False)
+    parts = list(shapely.get_parts(chart.obstacles)) + list(shapely.get_parts(chart.walls))
+    return GeometryCollection([g for g in parts if not g.is_empty])

@@ -179,7 +179,7 @@ def _lay(
     if not gaps:
         return _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate)
     for _ in range(GAP_ROUNDS):
-        meter = CoverageMeter(world, 2.0 * radius, radius, "swath", target=target)
+        meter = CoverageMeter(world, 2.0 * radius, radius, "swath", target=target, sweep_width_m=2.0 * radius)
         cov = meter.add(np.vstack([p.points for p in parts]))
         extra = _gap_pieces(world, cov, meter, parts, start)
         if not extra:
@@ -188,7 +188,7 @@ def _lay(
         order, estimate = _order(pieces, finder, start)
         parts = _parts(pieces, order, finder, start)
     else:
-        cov = CoverageMeter(world, 2.0 * radius, radius, "swath", target=target).add(np.vstack([p.points for p in parts]))
+        cov = CoverageMeter(world, 2.0 * radius, radius, "swath", target=target, sweep_width_m=2.0 * radius).add(np.vstack([p.points for p in parts]))
     return _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate, coverage_pct=cov.percent)
 
 
