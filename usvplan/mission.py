@@ -18,7 +18,9 @@ from usvplan.coverage import FOOTPRINTS, Coverage, Footprint, footprint_radius
 from usvplan.geometry import XY, Points, length
 from usvplan.metrics import Clearance, Excursion, Smoothness
 from usvplan.params import (
+    MAX_DISTANCE_M,
     Vehicle,
+    require_at_most,
     require_choice,
     require_non_negative,
     require_positive,
@@ -84,8 +86,10 @@ class MissionParams:
             require_non_negative(self.min_missed_m2, "min_missed_m2")
         if self.turn_radius_m is not None:
             require_positive(self.turn_radius_m, "turn_radius_m")
+            require_at_most(self.turn_radius_m, MAX_DISTANCE_M, "turn_radius_m")
         if self.sweep_width_m is not None:
             require_positive(self.sweep_width_m, "sweep_width_m")
+            require_at_most(self.sweep_width_m, MAX_DISTANCE_M, "sweep_width_m")
 
     @property
     def footprint_radius_m(self) -> float:

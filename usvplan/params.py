@@ -20,6 +20,15 @@ RGB = tuple[int, int, int]
 #: No surface vehicle planned here goes faster: a larger figure is a typing mistake.
 MAX_SPEED_KN = 100.0
 
+#: No distance the tool plans with is longer (a sweep, a safety distance, a sensor's range, a margin): a larger figure is a typing mistake.
+MAX_DISTANCE_M = 100_000.0
+
+#: Grid cells are no larger: coarser cells cannot draw a coast or a lane.
+MAX_RESOLUTION_M = 1_000.0
+
+#: No vehicle turns faster, degrees per second.
+MAX_TURN_RATE_DEG_S = 180.0
+
 #: Speck size removed from printed charts by default, square metres.
 DEFAULT_SPECK_M2 = 400.0
 
@@ -44,6 +53,14 @@ def require_non_negative(value: float, param: str) -> float:
     v = require_finite(value, param)
     if v < 0:
         raise ParameterError(param, f"must be 0 or more, not {value:g}")
+    return v
+
+
+def require_at_most(value: float, limit: float, param: str, unit: str = "m") -> float:
+    """Return ``value`` if it is at most ``limit``, else raise naming ``param`` (checks finiteness too)."""
+    v = require_finite(value, param)
+    if v > limit:
+        raise ParameterError(param, f"must be at most {limit:,g} {unit}, not {value:g}")
     return v
 
 
@@ -160,6 +177,7 @@ class EncOptions:
     def __post_init__(self) -> None:
         require_finite(self.min_depth_m, "min_depth_m")
         require_positive(self.hazard_radius_m, "hazard_radius_m")
+        require_at_most(self.hazard_radius_m, MAX_DISTANCE_M, "hazard_radius_m")
 
 
 @dataclass(frozen=True)
@@ -201,7 +219,9 @@ class GridParams:
 
     def __post_init__(self) -> None:
         require_positive(self.resolution_m, "resolution_m")
+        require_at_most(self.resolution_m, MAX_RESOLUTION_M, "resolution_m")
         require_non_negative(self.margin_m, "margin_m")
+        require_at_most(self.margin_m, 2.0 * MAX_DISTANCE_M, "margin_m")
         if self.max_cells < 1:
             raise ParameterError("max_cells", f"must be 1 or more, not {self.max_cells}")
 
@@ -225,6 +245,7 @@ class Vehicle:
     def __post_init__(self) -> None:
         require_positive(self.speed_kn, "speed_kn")
         require_positive(self.turn_rate_deg_s, "turn_rate_deg_s")
+        require_at_most(self.turn_rate_deg_s, MAX_TURN_RATE_DEG_S, "turn_rate_deg_s", "degrees per second")
         if self.speed_kn > MAX_SPEED_KN:
             raise ParameterError("speed_kn", f"must be at most {MAX_SPEED_KN:g} knots, not {self.speed_kn:g}")
 

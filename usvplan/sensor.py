@@ -36,7 +36,12 @@ from scipy import ndimage
 from usvplan.errors import ParameterError
 from usvplan.geometry import Mask
 from usvplan.grid.spec import GridSpec
-from usvplan.params import require_finite, require_positive
+from usvplan.params import (
+    MAX_DISTANCE_M,
+    require_at_most,
+    require_finite,
+    require_positive,
+)
 
 
 @dataclass(frozen=True)
@@ -60,6 +65,7 @@ class SensorParams:
 
     def __post_init__(self) -> None:
         require_positive(self.range_m, "range_m")
+        require_at_most(self.range_m, MAX_DISTANCE_M, "range_m")
         require_finite(self.offset_m, "offset_m")
         if self.rays is not None and self.rays < 4:
             raise ParameterError("rays", f"must be 4 or more for a scan, not {self.rays}")

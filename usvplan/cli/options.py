@@ -24,11 +24,14 @@ import typer
 from usvplan.errors import ParameterError
 from usvplan.io.inputs import WorldRequest
 from usvplan.params import (
+    MAX_DISTANCE_M,
     RGB,
     ChartOptions,
     EncOptions,
     GridParams,
     RasterOptions,
+    require_at_most,
+    require_non_negative,
 )
 from usvplan.sensor import SensorParams
 
@@ -301,8 +304,10 @@ class WorldOptions:
 
     def grid(self) -> GridParams:
         """Grid parameters; the margin is at least sensor range + safety (its default)."""
-        # The sensor's range is checked where it is built; safety by WorldRequest, the margin by GridParams.
-        floor = SensorParams(range_m=self.sensor_range).range_m + self.safety
+        # The sensor's range is checked where it is built, the margin by GridParams; safety here first, as the
+        # margin's floor needs it (WorldRequest, which owns it, is built after).
+        safety = require_at_most(require_non_negative(self.safety, "safety_m"), MAX_DISTANCE_M, "safety_m")
+        floor = SensorParams(range_m=self.sensor_range).range_m + safety
         margin = self.margin
         if margin is not None and math.isfinite(margin) and math.isfinite(floor) and margin < floor:
             raise ParameterError(

@@ -38,12 +38,15 @@ class OutputSet:
         self.overwrite = overwrite
         self.create_dirs = create_dirs
         self._staged: list[tuple[Path, Path]] = []
+        self._writable: set[Path] = set()
 
     def _existing_folder(self, path: Path) -> Path:
         """The folder to stage in: the output's own, or (creating folders) its nearest existing ancestor."""
         parent = path.parent if str(path.parent) else Path(".")
         if parent.is_dir():
             return parent
+        if parent.exists():
+            raise OutputError(f"{path}: {parent} is not a folder")
         if not self.create_dirs:
             raise OutputError(f"{path}: folder {parent} does not exist")
         for up in parent.parents:
@@ -61,14 +64,23 @@ class OutputSet:
             raise OutputError(f"{path}: is a directory")
         if path.exists() and not self.overwrite:
             raise OutputError(f"{path}: exists; use --overwrite to replace it")
-        if not os.access(folder, os.W_OK):
-            raise OutputError(f"{path}: folder {folder} is not writable")
+        if folder not in self._writable:
+            # os.access says yes to root on any folder: only writing a file there tells.
+            try:
+                with tempfile.TemporaryFile(dir=folder):
+                    pass
+            except OSError as exc:
+                raise OutputError(f"{path}: folder {folder} is not writable ({exc.strerror or exc})") from None
+            self._writable.add(folder)
         return path
 
     def stage(self, final: str | os.PathLike[str]) -> Path:
         """A temporary path, beside ``final`` (or in its nearest existing folder), to write to."""
         path = self.check(final)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=self._existing_folder(path))
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=self._existing_folder(path))
+        except OSError as exc:
+            raise OutputError(f"{path}: cannot write there ({exc.strerror or exc})") from None
         os.close(fd)
         self._staged.append((Path(tmp), path))
         return Path(tmp)

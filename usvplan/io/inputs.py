@@ -21,7 +21,13 @@ from usvplan.errors import AreaOnLandError, FileInputError, GridTooLargeError
 from usvplan.grid.spec import GridSpec, grid_spec_for
 from usvplan.io.charts import read_charts
 from usvplan.io.vector import AreaInput, read_area
-from usvplan.params import ChartOptions, GridParams, require_non_negative
+from usvplan.params import (
+    MAX_DISTANCE_M,
+    ChartOptions,
+    GridParams,
+    require_at_most,
+    require_non_negative,
+)
 from usvplan.world import GridWorld, build_world
 
 
@@ -58,6 +64,7 @@ class WorldRequest:
 
     def __post_init__(self) -> None:
         require_non_negative(self.safety_m, "safety_m")
+        require_at_most(self.safety_m, MAX_DISTANCE_M, "safety_m")
 
 
 @dataclass(frozen=True, eq=False)

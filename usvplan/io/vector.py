@@ -61,12 +61,27 @@ def list_vector_layers(path: str) -> list[tuple[str, str | None]]:
     return [(str(n), None if t is None else str(t)) for n, t in layers]
 
 
+def _is_raster(path: str) -> bool:
+    import rasterio
+    from rasterio.errors import RasterioIOError
+
+    try:
+        with rasterio.open(path):
+            return True
+    except (RasterioIOError, OSError):
+        return False
+
+
 def _gdal_problem(exc: Exception) -> str:
     text = str(exc).split(";")[0].strip()
     if "not recognized as" in text and "supported file format" in text:
         return "not a dataset GDAL can read (unknown or damaged format)"
     if "No such file" in text:
         return "no such file"
+    if "Failed to read GeoJSON data" in text:
+        return "truncated or damaged GeoJSON (it does not parse)"
+    if "Unable to open" in text and ".shx" in text:
+        return "the shapefile's index (.shx) is missing: copy it with the .shp (or set SHAPE_RESTORE_SHX=YES to rebuild it)"
     return text.replace(os.linesep, " ")
 
 
@@ -202,15 +217,7 @@ def read_area(path: Source, area_crs: str | None = None, layer: str | None = Non
     p = check_readable(path)
     label = "<stdin>" if p == "-" else p
     if layer is None and p != "-":
-        layers = [n for n, t in list_vector_layers(p) if t is not None]
-        if len(layers) > 1:
-            warnings.warn(
-                f"{label}: has {len(layers)} layers ({', '.join(layers)}); the search area is read from the first, "
-                f"{layers[0]!r} (is this a chart?)",
-                UsvplanWarning,
-                stacklevel=2,
-            )
-        layer = layers[0] if layers else None
+        layer = _area_layer(p, label)
     lay = read_layer(_gdal_source(p), label, layer=layer)
     crs = lay.crs
     if area_crs is not None:
@@ -245,10 +252,44 @@ def read_area(path: Source, area_crs: str | None = None, layer: str | None = Non
     if area.is_empty or area.area == 0:
         raise FileInputError(label, "the search area has no extent")
     if crs.is_geographic:
-        minx, miny, maxx, maxy = area.bounds
-        if minx < -180 or maxx > 180 or miny < -90 or maxy > 90:
-            raise FileInputError(label, f"coordinates {area.bounds} are outside longitude/latitude ranges for {crs.name}")
+        _check_lonlat(label, area, crs)
     return AreaInput(source=label, geometry=area, crs=crs)
+
+
+def _area_layer(p: str, label: str) -> str | None:
+    """The layer to read the area from: the first with geometry (warning when there are several: a chart?)."""
+    try:
+        found = list_vector_layers(p)
+    except FileInputError:
+        if _is_raster(p):
+            raise FileInputError(
+                label, "is a raster: the search area must be polygons in a vector file (GeoJSON, GeoPackage, shapefile)"
+            ) from None
+        raise
+    layers = [n for n, t in found if t is not None]
+    if len(layers) > 1:
+        warnings.warn(
+            f"{label}: has {len(layers)} layers ({', '.join(layers)}); the search area is read from the first, "
+            f"{layers[0]!r} (is this a chart?)",
+            UsvplanWarning,
+            stacklevel=2,
+        )
+    return layers[0] if layers else None
+
+
+def _check_lonlat(label: str, area: BaseGeometry, crs: CRS) -> None:
+    """Refuse longitudes and latitudes out of range, and an area the long way round the world."""
+    minx, miny, maxx, maxy = area.bounds
+    if minx < -180 or maxx > 180 or miny < -90 or maxy > 90:
+        raise FileInputError(label, f"coordinates {area.bounds} are outside longitude/latitude ranges for {crs.name}")
+    if maxx - minx > 180:
+        # A ring from 179.9 E to 179.9 W reads as going the long way round the world; GeoJSON (RFC 7946 3.1.9)
+        # cuts such geometry at the antimeridian, and the charts are cut there too.
+        raise FileInputError(
+            label,
+            "the search area spans more than 180 degrees of longitude (does it cross the antimeridian?): "
+            "cut it at 180 degrees and plan each part, or give it in a projected CRS",
+        )
 
 
 # --- vector charts --------------------------------------------------------

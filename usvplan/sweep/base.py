@@ -7,7 +7,13 @@ from dataclasses import dataclass
 from typing import Literal
 
 from usvplan.geometry import XY
-from usvplan.params import require_choice, require_finite, require_positive
+from usvplan.params import (
+    MAX_DISTANCE_M,
+    require_at_most,
+    require_choice,
+    require_finite,
+    require_positive,
+)
 
 Layout = Literal["cells", "lanes"]
 #: The layouts a sweep can take (``--sweep``).
@@ -63,6 +69,7 @@ class SweepParams:
 
     def __post_init__(self) -> None:
         require_positive(self.spacing_m, "spacing_m")
+        require_at_most(self.spacing_m, MAX_DISTANCE_M, "spacing_m")
         require_positive(self.bridge_factor, "bridge_factor")
         require_choice(self.layout, LAYOUTS, "layout")
         if self.angle_deg is not None:
