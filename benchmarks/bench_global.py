@@ -11,7 +11,8 @@ Usage::
     python benchmarks/bench_global.py                 # every world, both layouts, once
     python benchmarks/bench_global.py --worlds skerry,harbour --repeats 3
 
-Writes ``benchmarks/results/global.json`` and prints a Markdown table. The
+Writes ``benchmarks/results/global.json`` and prints a Markdown table,
+with each run's peak resident memory (the process's own ``ru_maxrss``). The
 NOAA ENC world is skipped, saying so, when the shared data are absent.
 """
 
@@ -54,10 +55,15 @@ def run(name: str, layout: str) -> dict[str, Any]:
         cmd = [sys.executable, "-m", "usvplan", "plan", str(area), "--chart", str(chart), "--spacing", "283", "--sweep", layout, *extra,
                "--out", tmp, "--no-map", "-q"]
         t = time.perf_counter()
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        wall = time.perf_counter() - t
-        if proc.returncode not in (0, 3):
-            raise SystemExit(f"{name} {layout}: usvplan failed ({proc.returncode}): {proc.stderr.strip()}")
+        with tempfile.TemporaryFile("w+") as err:
+            proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err, text=True)
+            # wait4 gives this child's own peak resident set (ru_maxrss, KiB on Linux).
+            _, status, usage = os.wait4(proc.pid, 0)
+            wall = time.perf_counter() - t
+            code = os.waitstatus_to_exitcode(status)
+            if code not in (0, 3):
+                err.seek(0)
+                raise SystemExit(f"{name} {layout}: usvplan failed ({code}): {err.read().strip()}")
         rep = json.loads((Path(tmp) / "report.json").read_text())
     path, cov, grid = rep["path"], rep["coverage"], rep["grid"]
     return {
@@ -76,6 +82,7 @@ def run(name: str, layout: str) -> dict[str, Any]:
         "cells": rep["cells"]["count"],
         "runtime_s": rep["runtime_s"]["total"],
         "wall_s": wall,
+        "peak_rss_mb": usage.ru_maxrss / 1024.0,
     }
 
 
@@ -96,17 +103,18 @@ def main() -> None:
             row = dict(runs[0])
             row["wall_s"] = statistics.median(r["wall_s"] for r in runs)
             row["runtime_s"] = statistics.median(r["runtime_s"] for r in runs)
+            row["peak_rss_mb"] = max(r["peak_rss_mb"] for r in runs)
             rows.append(row)
             print(f"{name} {layout}: ratio {row['ratio']:.2f}, coverage {row['coverage_pct']:.2f} %, "
                   f"clearance {row['min_clearance_m']} m, {row['wall_s']:.1f} s", file=sys.stderr, flush=True)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"machine": os.uname().machine, "cpus": os.cpu_count(), "rows": rows}, indent=2) + "\n")
-    print("| world | layout | A/S km | route km | ratio | coverage % | water searched % | clearance m (safety) | obstacles met | time s |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("| world | layout | A/S km | route km | ratio | coverage % | water searched % | clearance m (safety) | obstacles met | time s | peak MB |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
         share = "-" if r["searched_water_share_pct"] is None else f"{r['searched_water_share_pct']:.1f}"
         print(f"| {r['world']} | {r['layout']} | {r['lower_bound_km']:.1f} | {r['length_km']:.1f} | {r['ratio']:.2f} | "
-              f"{r['coverage_pct']:.2f} | {share} | {r['min_clearance_m']} ({r['safety_m']:g}) | {r['hit_points']} | {r['wall_s']:.1f} |")
+              f"{r['coverage_pct']:.2f} | {share} | {r['min_clearance_m']} ({r['safety_m']:g}) | {r['hit_points']} | {r['wall_s']:.1f} | {r['peak_rss_mb']:.0f} |")
 
 
 if __name__ == "__main__":

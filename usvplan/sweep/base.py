@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 from usvplan.geometry import XY
 from usvplan.params import (
@@ -189,6 +190,22 @@ class SweepPlan:
     cells: int = 0
     tour_estimate_m: float | None = None
     planned_coverage_pct: float | None = None
+
+    @classmethod
+    def laid(
+        cls, lanes: Sequence[Lane], legs: Sequence[Leg], first_grid_bearing_deg: float, params: SweepParams, csp: XY | None,
+        **figures: Any,
+    ) -> SweepPlan:
+        """The plan whose first lane heads ``first_grid_bearing_deg`` (degrees from grid north); its true bearing from ``params``."""
+        return cls(
+            lanes=tuple(lanes),
+            legs=tuple(legs),
+            bearing_deg=(first_grid_bearing_deg - params.grid_north_deg) % 360.0,
+            grid_bearing_deg=first_grid_bearing_deg,
+            spacing_m=params.spacing_m,
+            csp=csp,
+            **figures,
+        )
 
     def length_by_kind(self) -> dict[str, float]:
         """Planned length of the legs of each kind, metres."""

@@ -129,13 +129,12 @@ def cell_layout(
     csp = (float(begins.points[0, 0]), float(begins.points[0, 1]))
     first = next(leg for leg in legs if leg.kind == "lane")
     first_dir = frame.base_bearing if _along(frame, first) else (frame.base_bearing + 180.0) % 360.0
-    return SweepPlan(
-        lanes=tuple(lanes),
-        legs=tuple(legs),
-        bearing_deg=(first_dir - params.grid_north_deg) % 360.0,
-        grid_bearing_deg=first_dir,
-        spacing_m=params.spacing_m,
-        csp=csp,
+    return SweepPlan.laid(
+        lanes,
+        legs,
+        first_dir,
+        params,
+        csp,
         bridged=sum(len(st.detours) for line in lines for st in line),
         split=sum(max(len(line) - 1, 0) for line in lines),
         layout="cells",

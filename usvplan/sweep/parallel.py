@@ -100,13 +100,12 @@ def parallel_track(area: BaseGeometry, world: GridWorld, params: SweepParams) ->
     if params.start is not None and csp is not None:
         legs.insert(0, Leg(kind="transit", start=params.start, end=csp))
     first_dir = f.base_bearing if order[0][1] else (f.base_bearing + 180.0) % 360.0
-    return SweepPlan(
-        lanes=tuple(lanes),
-        legs=tuple(legs),
-        bearing_deg=(first_dir - params.grid_north_deg) % 360.0,
-        grid_bearing_deg=first_dir,
-        spacing_m=params.spacing_m,
-        csp=csp,
+    return SweepPlan.laid(
+        lanes,
+        legs,
+        first_dir,
+        params,
+        csp,
         bridged=cut.bridged,
         split=cut.split,
     )
