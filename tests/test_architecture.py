@@ -19,14 +19,16 @@ LAYERS: list[set[str]] = [
     {"usvplan.grid.paths"},
     # Readers and format writers: below the world model, taking plain values.
     {"usvplan.io", "usvplan.io.vector", "usvplan.io.atomic", "usvplan.io.geojson", "usvplan.io.gpx"},
-    {"usvplan.io.raster", "usvplan.io.enc"},
-    {"usvplan.io.charts"},
+    {"usvplan.io.raster", "usvplan.io.enc", "usvplan.io.builtin", "usvplan.io.exports"},
+    {"usvplan.io.charts", "usvplan.io.autopilot", "usvplan.io.rtz", "usvplan.io.kml", "usvplan.io.nmea"},
+    {"usvplan.io.plan_exports"},
     {"usvplan.world"},
     {"usvplan.io.inputs", "usvplan.io.gridfile", "usvplan.coverage", "usvplan.metrics", "usvplan.sweep.base", "usvplan.avoid.base"},
     {"usvplan.sweep.frame"},
     {"usvplan.sweep.cells"},
-    {"usvplan.fill", "usvplan.sweep.parallel", "usvplan.smooth", "usvplan.avoid.decision", "usvplan.avoid.forward", "usvplan.avoid.bug2"},
-    {"usvplan.sweep.layout", "usvplan.avoid.multimode"},
+    {"usvplan.fill", "usvplan.sweep.parallel", "usvplan.smooth", "usvplan.avoid.decision", "usvplan.avoid.forward", "usvplan.avoid.bug2",
+     "usvplan.avoid.apf"},
+    {"usvplan.sweep.layout", "usvplan.avoid.multimode", "usvplan.avoid.rrt"},
     {"usvplan.sweep"},
     {"usvplan.avoid"},
     {"usvplan.sim"},
@@ -105,3 +107,32 @@ def test_no_function_is_longer_than_a_screen(limit: int) -> None:
         and node.end_lineno - node.lineno + 1 > limit
     ]
     assert long == []
+
+
+#: Names whose call touches files or the terminal: only ``usvplan.io`` and ``usvplan.cli`` may call them.
+IO_CALLS = {"print", "open", "input"}
+
+
+def _io_calls(tree: ast.AST) -> set[str]:
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in IO_CALLS:
+            found.add(node.func.id)
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id == "sys" \
+                and node.attr in {"stdout", "stderr", "stdin"}:
+            found.add(f"sys.{node.attr}")
+    return found
+
+
+def test_only_io_and_cli_touch_files_or_the_terminal() -> None:
+    offenders = {
+        name: sorted(calls)
+        for name, tree in _modules().items()
+        if not name.startswith(("usvplan.io", "usvplan.cli"))
+        and (calls := _io_calls(tree))
+    }
+    assert offenders == {}
+
+
+def test_the_io_checker_sees_a_print() -> None:
+    assert _io_calls(ast.parse("import sys\nprint(1)\nsys.stderr.write('x')\n")) == {"print", "sys.stderr"}

@@ -107,6 +107,16 @@ CASES: dict[str, Case] = {
     "area-too-big-for-the-cell-budget": (_plan(HUGE), "over the budget", _named("--max-cells")),
     # Outputs.
     "out-is-a-file": (lambda t: [*_plan()(t), "--out", str(_write("afile", "x")(t))], "is not a folder", _named("afile")),
+    "formats-unknown": (_plan(AREA, CHART, "--formats", "gpx,shapefile"), "unknown shapefile", _named("--formats")),
+    "max-mission-items=3": (_plan(AREA, CHART, "--max-mission-items", "3"), "4 or more", _named("--max-mission-items")),
+    # The built-in coastline and datums.
+    "chart-builtin-unknown": (_plan(AREA, Path("builtin:navionics")), "is not a built-in coastline", _named("--chart")),
+    "no-area-and-no-datum": (lambda t: ["--chart", str(CHART)], "is needed", _named("AREA")),
+    "datum-with-an-area-file": (_plan(AREA, CHART, "--datum", "121.55,38.83", "--radius", "1"), "both given", _named("--datum")),
+    "datum-without-radius-or-box": (lambda t: ["--datum", "121.55,38.83", "--chart", str(CHART)], "is needed with --datum", _named("--radius")),
+    "datum-off-the-globe": (lambda t: ["--datum", "200,38", "--radius", "1", "--chart", str(CHART)], "must be LON,LAT", _named("--datum")),
+    "radius-without-datum": (_plan(AREA, CHART, "--radius", "1"), "needs --datum", _named("--radius")),
+    "radius=1000": (lambda t: ["--datum", "121.55,38.83", "--radius", "1000", "--chart", str(CHART)], "at most 100 NM", _named("--radius")),
 }
 
 #: Numbers: what each value gives for each option (None: a valid value, not a case).

@@ -321,7 +321,6 @@ def test_csp_mark_is_the_commence_search_point_with_a_start(tmp_path: Path) -> N
         ("start-not-lonlat", "--start must be LON,LAT"),
         ("start-out-of-range", "--start must be LON,LAT"),
         ("planner-nonsense", "--planner must be one of"),
-        ("no-output", "--out"),
         ("existing-output", "--overwrite"),
     ],
 )
@@ -342,7 +341,6 @@ def test_bad_input_gives_one_line_exit_2_and_no_output(case: str, expect: str, t
         "start-not-lonlat": [*BASE, "--start", "121.55 38.83", "--out", out],
         "start-out-of-range": [*BASE, "--start", "38.83,221.55", "--out", out],
         "planner-nonsense": [AREA, "--chart", CHART, "--planner", "nonsense", "--out", out],
-        "no-output": [*BASE],
         "existing-output": [*BASE, "--out", out],
     }
     assert run(*args[case]) == 2

@@ -23,6 +23,8 @@ EXIT_COVERAGE = 3
 #: A run stopped by SIGINT or SIGTERM (128 + the signal, as shells report them).
 EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 143
+#: Exit status when stdout's reader went away: 128 + SIGPIPE, as shells report it.
+EXIT_BROKEN_PIPE = 141
 
 
 class UsvplanError(Exception):
@@ -128,3 +130,9 @@ class SimulationFault(PlanningError):
 
 class UsvplanWarning(UserWarning):
     """Something the user should know that does not stop the work."""
+
+
+class StdoutClosed(UsvplanError):
+    """The reader of stdout went away (``usvplan plan ... | head``): stop quietly with 141."""
+
+    exit_code = EXIT_BROKEN_PIPE

@@ -27,6 +27,7 @@ from usvplan.crs import WGS84, crs_label, transformer
 from usvplan.geometry import XY, as_points
 from usvplan.metrics import course_changes_deg
 from usvplan.mission import Mission, PathMetrics
+from usvplan.units import NM_M, degrees_minutes, m_to_nm
 from usvplan.world import WaterFigures
 
 LonLat = list[float]
@@ -251,6 +252,57 @@ class BypassNote:
 
 
 @dataclass(frozen=True)
+class Mark:
+    """A named position of the plan: the commence search point, the end."""
+
+    name: str
+    role: str
+    lon: float
+    lat: float
+    position: str
+
+
+def _marks(m: Mission, pos: _Positions) -> list[Mark]:
+    named = [("CSP", "commence search point", m.plan.csp), ("END", "end of the route", m.route[-1] if len(m.route) else None)]
+    out = []
+    for name, role, p in named:
+        ll = pos(p)
+        if ll is not None:
+            out.append(Mark(name, role, ll[0], ll[1], degrees_minutes(ll[0], ll[1])))
+    return out
+
+
+@dataclass(frozen=True)
+class Nautical:
+    """The main figures in the mariner's units: nautical miles, knots, hours."""
+
+    length_nm: float | None
+    lower_bound_nm: float | None
+    transit_nm: float | None
+    spacing_nm: float | None
+    speed_kn: float | None
+    duration_h: float | None
+    water_to_search_nm2: float | None
+    searched_nm2: float | None
+
+
+def _nautical(path: PathSection, spacing_m: float, speed_kn: float, cov: Coverage) -> Nautical:
+    def nm(v: float | None, nd: int = 2) -> float | None:
+        return None if v is None else rounded(m_to_nm(v), nd)
+
+    return Nautical(
+        length_nm=nm(path.length_m),
+        lower_bound_nm=nm(path.lower_bound_m),
+        transit_nm=nm(path.transit_length_m),
+        spacing_nm=nm(spacing_m, 4),
+        speed_kn=rounded(speed_kn, 3),
+        duration_h=None if path.duration_s is None else rounded(path.duration_s / 3600.0, 3),
+        water_to_search_nm2=rounded(cov.reachable_water_m2 / NM_M**2, 3),
+        searched_nm2=rounded(cov.covered_m2 / NM_M**2, 3),
+    )
+
+
+@dataclass(frozen=True)
 class Report:
     """The whole report; :meth:`as_dict` is ``report.json``."""
 
@@ -270,6 +322,9 @@ class Report:
     bypasses: list[BypassNote]
     warnings: list[str]
     runtime_s: dict[str, float]
+    nautical: Nautical | None = None
+    marks: list[Mark] = dataclasses.field(default_factory=list)
+    files: list[str] = dataclasses.field(default_factory=list)
 
     def as_dict(self) -> dict[str, Any]:
         """Plain data in the order of the fields (``report.json``)."""
@@ -375,7 +430,9 @@ def _start_warnings(m: Mission) -> list[str]:
     return []
 
 
-def build_report(mission: Mission, info: RunInfo, runtime_s: float, route_names: Sequence[str] = ()) -> Report:
+def build_report(
+    mission: Mission, info: RunInfo, runtime_s: float, route_names: Sequence[str] = (), files: Sequence[str] = ()
+) -> Report:
     """The report of a mission."""
     m = mission
     pos = _Positions(info.crs)
@@ -411,6 +468,9 @@ def build_report(mission: Mission, info: RunInfo, runtime_s: float, route_names:
         bypasses=_bypasses(m, pos),
         warnings=list(info.warnings),
         runtime_s={k: round(v, 3) for k, v in {"total": runtime_s, **m.timings_s}.items()},
+        nautical=_nautical(path, m.plan.spacing_m, m.params.vehicle.speed_kn, m.coverage),
+        marks=_marks(m, pos),
+        files=list(files),
     )
 
 

@@ -25,3 +25,20 @@ def m_s_to_knots(m_s: float) -> float:
 def m_to_nm(metres: float) -> float:
     """Distance in metres to nautical miles."""
     return metres / NM_M
+
+
+def degrees_minutes(lon: float, lat: float, decimals: int = 3) -> str:
+    """A position as a mariner writes it: ``38°50.823'N 121°31.770'E`` (degrees and decimal minutes).
+
+    Three decimals of a minute are about 2 m; minutes that round up to 60
+    carry into the degrees.
+    """
+
+    def part(value: float, width: int, hemis: str) -> str:
+        scale = 10**decimals
+        total = round(abs(value) * 60 * scale)
+        deg, minutes = divmod(total, 60 * scale)
+        hemi = hemis[0] if value >= 0 else hemis[1]
+        return f"{deg:0{width}d}°{minutes / scale:0{decimals + 3}.{decimals}f}'{hemi}"
+
+    return f"{part(lat, 2, 'NS')} {part(lon, 3, 'EW')}"

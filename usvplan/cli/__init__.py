@@ -8,7 +8,8 @@ reporting and the exit codes:
 * 1 a planning failure (or an unexpected error);
 * 2 a bad argument or input file;
 * 3 the plan covers less than ``--min-coverage``;
-* 130 and 143 stopped by SIGINT or SIGTERM (earlier outputs are left as they were).
+* 130 and 143 stopped by SIGINT or SIGTERM (earlier outputs are left as they were);
+* 141 the reader of stdout closed it (``| head``), as a shell reports SIGPIPE.
 
 Messages go to stderr as ``usvplan: error: ...`` or ``usvplan: warning: ...``,
 one line each; stdout carries only data (``--json``, ``-o -``). Set
@@ -28,11 +29,13 @@ from usvplan.cli import chart, plan  # noqa: F401  (each module registers its co
 from usvplan.cli.app import app, echo_err
 from usvplan.cli.options import option_name
 from usvplan.errors import (
+    EXIT_BROKEN_PIPE,
     EXIT_FAILURE,
     EXIT_INTERRUPTED,
     EXIT_TERMINATED,
     EXIT_USAGE,
     ParameterError,
+    StdoutClosed,
     UsvplanError,
     UsvplanWarning,
 )
@@ -93,6 +96,13 @@ def _run(args: list[str]) -> int:
         warnings.showwarning = _show_warning
         try:
             result = app(args=args, prog_name="usvplan", standalone_mode=False)
+        except StdoutClosed:
+            # The reader of stdout went away (``| head``): stop quietly, as a
+            # shell tool killed by SIGPIPE would, and keep Python's exit-time
+            # flush of the dead pipe from printing a second error.
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            return EXIT_BROKEN_PIPE
         except ParameterError as exc:
             echo_err(f"usvplan: error: {exc.message(option_name)}")
             return exc.exit_code

@@ -11,7 +11,7 @@ import typer
 
 from usvplan.cli import options as o
 from usvplan.cli.app import app
-from usvplan.cli.messages import Messages
+from usvplan.cli.messages import Messages, prepare_builtin
 from usvplan.io.atomic import OutputSet
 from usvplan.io.gridfile import write_grid_png, write_grid_tiff
 from usvplan.io.inputs import load_world
@@ -26,7 +26,7 @@ Charts = Annotated[
     typer.Argument(
         metavar="CHART...",
         help="Charts: vector land/coastline (GeoPackage, shapefile, GeoJSON, FlatGeobuf...), "
-        "raster (GeoTIFF, BSB/KAP) or S-57 ENC cells (.000). Obstacles combine.",
+        "raster (GeoTIFF, BSB/KAP), S-57 ENC cells (.000), or builtin:gshhg / builtin:osm (the built-in coastline). Obstacles combine.",
         show_default=False,
     ),
 ]
@@ -76,6 +76,7 @@ def chart_command(
         outputs.check(png)
     request = world.request(area, charts)
     say = Messages(quiet=quiet, verbose=verbose)
+    prepare_builtin(request.charts, say)
     with say.status("reading and rasterising the charts"):
         loaded = load_world(request)
     for c in loaded.charts:

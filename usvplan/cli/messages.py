@@ -12,6 +12,8 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 
+from usvplan.io import builtin
+
 
 @dataclass(frozen=True)
 class Messages:
@@ -78,3 +80,19 @@ class Messages:
 
         with Console(stderr=True).status(text):
             yield
+
+
+def prepare_builtin(charts: tuple[str, ...], say: Messages) -> None:
+    """Build the built-in coastline's cache on first use, saying so and how long it took."""
+    for chart in charts:
+        if not builtin.is_builtin(chart):
+            continue
+        provider = builtin.provider_of(chart)
+        if builtin.is_cached(provider):
+            continue
+        say.info(
+            f"building the built-in coastline cache ({provider.name}) in {builtin.cache_path(provider)}: "
+            "once, about half a minute"
+        )
+        seconds = builtin.build_cache(provider)
+        say.info(f"built the {provider.name} coastline cache in {seconds:.0f} s")

@@ -21,7 +21,9 @@ from typing import Annotated, Any, TypeVar
 
 import typer
 
+from usvplan.datum import Datum
 from usvplan.errors import ParameterError
+from usvplan.io import builtin
 from usvplan.io.inputs import WorldRequest
 from usvplan.params import (
     MAX_DISTANCE_M,
@@ -277,7 +279,7 @@ class WorldOptions:
     hazard_radius: HazardRadius = 10.0
     no_structures: NoStructures = False
 
-    def request(self, area: str, charts: list[Path]) -> WorldRequest:
+    def request(self, area: str, charts: list[Path] | None, datum: Datum | None = None) -> WorldRequest:
         """What to load: ``area`` and ``charts`` with these options (each value validated here)."""
         raster = RasterOptions(
             band=self.band,
@@ -294,7 +296,8 @@ class WorldOptions:
         enc = EncOptions(min_depth_m=self.min_depth, hazard_radius_m=self.hazard_radius, structures=not self.no_structures)
         return WorldRequest(
             area=area,
-            charts=tuple(str(p) for p in charts),
+            charts=chart_names(charts),
+            datum=datum,
             chart_options=ChartOptions(layers=tuple(self.layer or ()), raster=raster, enc=enc),
             grid=self.grid(),
             safety_m=self.safety,
@@ -386,9 +389,25 @@ OPTION_OF = {
     "time": "--time",
     "out": "--out",
     "output": "-o",
+    "formats": "--formats",
+    "datum": "--datum",
+    "radius_nm": "--radius",
+    "box_nm": "--box",
+    "area": "AREA",
+    "max_mission_items": "--max-mission-items",
 }
 
 
 def option_name(param: str) -> str:
     """The CLI option a library parameter comes from (the parameter itself when none does)."""
     return OPTION_OF.get(param, param)
+
+
+def chart_names(charts: list[Path] | None) -> tuple[str, ...]:
+    """The charts to read: as given, ``builtin`` spelt out with its provider; the built-in coastline when none."""
+    names = [str(p) for p in charts or ()]
+    if not names:
+        return (f"{builtin.PREFIX}:{builtin.DEFAULT_PROVIDER}",)
+    return tuple(
+        f"{builtin.PREFIX}:{builtin.provider_of(n).name}" if builtin.is_builtin(n) else n for n in names
+    )

@@ -23,26 +23,36 @@ from shapely.geometry import Point
 from usvplan.avoid import PLANNERS
 from usvplan.cli import options as o
 from usvplan.cli.app import app, echo_err
-from usvplan.cli.messages import Messages
+from usvplan.cli.messages import Messages, prepare_builtin
 from usvplan.crs import WGS84, grid_bearing_of_true_north, to_crs
+from usvplan.datum import Datum
 from usvplan.errors import (
     EXIT_COVERAGE,
     FileInputError,
     ParameterError,
+    StdoutClosed,
     UnknownCoversAreaError,
     UsvplanWarning,
 )
 from usvplan.geometry import XY
 from usvplan.io.atomic import OutputSet
+from usvplan.io.exports import DEFAULT_MAX_MISSION_ITEMS
 from usvplan.io.inputs import LoadedWorld, WorldRequest, load_world
+from usvplan.io.plan_exports import (
+    DEFAULT_FORMATS,
+    FORMATS,
+    ExportOptions,
+    parse_formats,
+)
 from usvplan.io.plan_files import GpxOptions, PlanFiles, write_plan
 from usvplan.io.vector import read_obstacle_polygons
 from usvplan.mission import Mission, MissionParams
 from usvplan.params import Vehicle
 from usvplan.pipeline import plan_mission
-from usvplan.report import RunInfo, mission_warnings
+from usvplan.report import Report, RunInfo, mission_warnings
 from usvplan.sensor import SensorParams
 from usvplan.sweep import SweepParams, default_spacing
+from usvplan.units import m_to_nm
 
 PLAN = "Plan options"
 VEHICLE = "Vehicle options"
@@ -52,8 +62,11 @@ def _opt(*names: str, metavar: str | None = None, panel: str = PLAN, help: str) 
     return typer.Option(*names, metavar=metavar, help=help, rich_help_panel=panel)
 
 
-Area = Annotated[str, typer.Argument(metavar="AREA", help="Search area polygon file (any GDAL vector format; - for stdin).")]
-Charts = Annotated[list[Path], _opt("--chart", "-c", metavar="CHART", panel=o.CHARTS, help="Chart: vector land/coastline, raster (GeoTIFF, BSB/KAP) or S-57 ENC (.000); repeat for several.")]
+Area = Annotated[str | None, typer.Argument(metavar="[AREA]", help="Search area polygon file (any GDAL vector format; - for stdin); or give --datum.", show_default=False)]
+DatumOpt = Annotated[str | None, _opt("--datum", metavar="LON,LAT", help="Plan around a datum instead of an AREA file: a circle of --radius or a square of side --box, as IAMSAR plans from a datum.")]
+Radius = Annotated[float | None, _opt("--radius", metavar="NM", help="With --datum: the area is the circle of this radius, nautical miles.")]
+Box = Annotated[float | None, _opt("--box", metavar="NM", help="With --datum: the area is the square of this side, nautical miles, its sides along --angle.")]
+Charts = Annotated[list[Path] | None, _opt("--chart", "-c", metavar="CHART", panel=o.CHARTS, help="Chart: vector land/coastline, raster (GeoTIFF, BSB/KAP), S-57 ENC (.000), or builtin:gshhg / builtin:osm (the built-in coastline; builtin:gshhg without --chart); repeat for several.")]
 Unknown = Annotated[Path | None, _opt("--unknown", metavar="FILE", help="Obstacles on no chart, that only the vehicle's sensor sees (polygons, any GDAL vector format).")]
 Spacing = Annotated[float | None, _opt("--spacing", "-s", metavar="M", help="Track spacing S, metres. Default: sensor range x sqrt(2), the sensor's inner square.")]
 Angle = Annotated[float | None, _opt("--angle", metavar="DEG", help="Track direction, degrees true (clockwise from north). Default: the fewest tracks.")]
@@ -69,8 +82,10 @@ MinCoverage = Annotated[float | None, _opt("--min-coverage", metavar="PCT", help
 Seed = Annotated[int, _opt("--seed", metavar="N", help="Seed for planners that draw random numbers.")]
 Speed = Annotated[float, _opt("--speed", metavar="KN", panel=VEHICLE, help="Vehicle speed, knots.")]
 TurnRate = Annotated[float, _opt("--turn-rate", metavar="DEG/S", panel=VEHICLE, help="Vehicle's largest rate of turn, degrees per second.")]
-Out = Annotated[Path | None, _opt("--out", metavar="DIR", panel=o.OUTPUT, help="Write route.geojson, route.gpx, report.json, report.md and map.png into DIR (created if missing).")]
-Output = Annotated[str | None, _opt("--output", "-o", metavar="FILE|-", panel=o.OUTPUT, help="Write the GeoJSON to FILE, or to stdout with -.")]
+Out = Annotated[Path | None, _opt("--out", metavar="DIR", panel=o.OUTPUT, help="Write the files of --formats into DIR (created if missing). Without --out or -o the GeoJSON goes to stdout.")]
+Output = Annotated[str | None, _opt("--output", "-o", metavar="FILE|-", panel=o.OUTPUT, help="Write the GeoJSON to FILE, or to stdout with - (the default without --out).")]
+Formats = Annotated[str | None, _opt("--formats", metavar="LIST", panel=o.OUTPUT, help=f"What --out writes, comma-separated from {','.join(FORMATS)} (report: report.json and report.md; plan: QGroundControl mission.plan; waypoints: QGC WPL 110 mission.waypoints; rtz: RTZ 1.1 for ECDIS; nmea: WPL/RTE sentences). Default: {','.join(DEFAULT_FORMATS)}.")]
+MaxMissionItems = Annotated[int, _opt("--max-mission-items", metavar="N", panel=o.OUTPUT, help="Split autopilot missions (plan, waypoints) into chained missions of at most N items, home and speed item included (ArduPilot Rover on 16 KB storage: 655).")]
 MaxRoutePoints = Annotated[int, _opt("--max-route-points", metavar="N", panel=o.OUTPUT, help="Split the GPX route into chained routes of at most N points (chartplotter limit).")]
 NoMap = Annotated[bool, _opt("--no-map", panel=o.OUTPUT, help="Do not draw map.png.")]
 StartTime = Annotated[str | None, _opt("--time", metavar="ISO", panel=o.OUTPUT, help="Start time for the GPX (ISO 8601); without it no time is written, so output is reproducible.")]
@@ -102,8 +117,11 @@ def parse_time(text: str | None) -> _dt.datetime | None:
 @app.command("plan")
 @o.with_world_options
 def plan_command(
-    area: Area,
-    chart: Charts,
+    area: Area = None,
+    chart: Charts = None,
+    datum: DatumOpt = None,
+    radius: Radius = None,
+    box: Box = None,
     unknown: Unknown = None,
     spacing: Spacing = None,
     angle: Angle = None,
@@ -122,6 +140,8 @@ def plan_command(
     out: Out = None,
     output: Output = None,
     max_route_points: MaxRoutePoints = 250,
+    formats: Formats = None,
+    max_mission_items: MaxMissionItems = DEFAULT_MAX_MISSION_ITEMS,
     no_map: NoMap = False,
     start_time: StartTime = None,
     overwrite: o.Overwrite = False,
@@ -140,16 +160,24 @@ def plan_command(
     params = mission_params(spacing=spacing, angle=angle, sweep=sweep, sensor_range=world.sensor_range, speed=speed,
                             turn_rate=turn_rate, planner=planner, smooth=not no_smooth, fill=not no_fill,
                             footprint=footprint, sweep_width=sweep_width, turn_radius=turn_radius, seed=seed)
-    files = PlanFiles(folder=out, geojson=output, map=not no_map)
+    datum_area = parse_datum(area, datum, radius, box, angle)
+    files = PlanFiles(
+        folder=out, geojson=output, formats=parse_formats(formats, map_too=not no_map),
+        exports=ExportOptions(max_mission_items=max_mission_items), area_file=datum_area is not None,
+    )
     gpx = GpxOptions(max_route_points=max_route_points, time=parse_time(start_time))
     check_percent(min_coverage)
     start_lonlat = parse_lonlat(start, "start") if start is not None else None
-    request = world.request(area, chart)
+    request = world.request(area or "", chart, datum=datum_area)
     outputs = OutputSet(overwrite=overwrite, create_dirs=True)
     targets = files.targets(outputs)
     loaded, mission, info = _plan(request, params, unknown, start_lonlat, say)
-    write_plan(outputs, targets, files, mission, info, gpx, runtime_s=time.perf_counter() - t0)
-    _summary(mission, targets, say)
+    try:
+        report = write_plan(outputs, targets, files, mission, info, gpx, runtime_s=time.perf_counter() - t0)
+    except BrokenPipeError:
+        # Click would turn this into a silent exit 1, a planning failure.
+        raise StdoutClosed() from None
+    _summary(mission, targets, report, files.folder, say)
     if min_coverage is not None and mission.coverage.percent < min_coverage:
         echo_err(
             f"usvplan: coverage {mission.coverage.percent:.2f} % is below --min-coverage {min_coverage:g} % "
@@ -186,6 +214,7 @@ def _plan(
     request: WorldRequest, params: MissionParams, unknown: Path | None, start_lonlat: XY | None, say: Messages
 ) -> tuple[LoadedWorld, Mission, RunInfo]:
     """Load the world and plan the mission; print the warnings raised on the way."""
+    prepare_builtin(request.charts, say)
     with _recorded_warnings() as notes:
         with say.status("reading and rasterising the charts"):
             loaded = load_world(request)
@@ -208,6 +237,20 @@ def _plan(
     for note in loaded.notes:
         say.info(note)
     return loaded, mission, info
+
+
+def parse_datum(area: str | None, datum: str | None, radius: float | None, box: float | None, angle: float | None) -> Datum | None:
+    """The datum area of ``--datum``/``--radius``/``--box``, or ``None`` for an AREA file (exactly one is needed)."""
+    if datum is None:
+        if radius is not None or box is not None:
+            raise ParameterError("radius_nm" if radius is not None else "box_nm", "needs --datum LON,LAT")
+        if area is None:
+            raise ParameterError("area", "is needed: a search area file (- for stdin), or --datum LON,LAT with --radius or --box")
+        return None
+    if area is not None:
+        raise ParameterError("datum", f"and an AREA file ({area}) are both given; give one of them")
+    lon, lat = parse_lonlat(datum, "datum")
+    return Datum(lon=lon, lat=lat, radius_nm=radius, box_nm=box, angle_deg=0.0 if angle is None else angle)
 
 
 def check_percent(value: float | None) -> None:
@@ -250,12 +293,12 @@ def _run_info(loaded: LoadedWorld, charts: tuple[str, ...], unknown: Path | None
     )
 
 
-def _summary(m: Mission, targets: dict[str, Path], say: Messages) -> None:
+def _summary(m: Mission, targets: dict[str, Path], report: Report, folder: Path | None, say: Messages) -> None:
     mt = m.metrics
     cov = m.coverage
     say.info(
         f"{len(m.plan.sailed_lanes)} of {len(m.plan.lanes)} lanes, S {m.plan.spacing_m:g} m, "
-        f"course {m.plan.bearing_deg:.1f} deg true; route {mt.length_m / 1000.0:.2f} km, "
+        f"course {m.plan.bearing_deg:.1f} deg true; route {mt.length_m / 1000.0:.2f} km ({m_to_nm(mt.length_m):.1f} NM), "
         f"{mt.duration_s / 3600.0:.2f} h at {m.params.vehicle.speed_kn:g} kn; "
         f"{mt.hit_points} obstacles met, bypasses {mt.bypass_length_m / 1000.0:.2f} km; "
         f"min clearance {mt.clearance.min_m:.1f} m; coverage {cov.percent:.2f} % of "
@@ -268,6 +311,10 @@ def _summary(m: Mission, targets: dict[str, Path], say: Messages) -> None:
         )
     for path in targets.values():
         say.info(f"wrote {path}")
+    shown = {p.name for p in targets.values()}
+    for name in report.files:
+        if name not in shown and folder is not None:
+            say.info(f"wrote {folder / name}")
     for stage, secs in m.timings_s.items():
         say.detail(f"{stage}: {secs:.2f} s")
 

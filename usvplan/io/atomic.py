@@ -38,6 +38,7 @@ class OutputSet:
         self.overwrite = overwrite
         self.create_dirs = create_dirs
         self._staged: list[tuple[Path, Path]] = []
+        self._stale: list[Path] = []
         self._writable: set[Path] = set()
 
     def _existing_folder(self, path: Path) -> Path:
@@ -85,8 +86,15 @@ class OutputSet:
         self._staged.append((Path(tmp), path))
         return Path(tmp)
 
+    def remove_on_commit(self, paths: list[Path]) -> None:
+        """Old outputs to delete when the new ones are committed (checked as outputs: ``--overwrite`` given)."""
+        self._stale.extend(self.check(p) for p in paths)
+
     def commit(self) -> list[Path]:
-        """Rename every staged file to its final name; return the final paths."""
+        """Rename every staged file to its final name, delete the stale ones; return the final paths."""
+        for old in self._stale:
+            old.unlink(missing_ok=True)
+        self._stale.clear()
         done = []
         mode = _default_mode()
         for tmp, final in self._staged:

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from usvplan.chart import Chart
 from usvplan.errors import FileInputError
 from usvplan.grid.spec import GridSpec
+from usvplan.io.builtin import is_builtin, read_builtin_chart
 from usvplan.io.enc import is_enc, read_enc
 from usvplan.io.raster import is_raster, read_raster_chart
 from usvplan.io.vector import BBox, check_readable, read_vector_chart
@@ -27,8 +28,9 @@ def read_chart(path: str, spec: GridSpec, window: BBox, options: ChartOptions) -
     Parameters
     ----------
     path
-        A vector coastline/land dataset, a raster chart (GeoTIFF, BSB/KAP)
-        or an S-57 cell (``.000``).
+        A vector coastline/land dataset, a raster chart (GeoTIFF, BSB/KAP),
+        an S-57 cell (``.000``), or ``builtin:NAME`` for the built-in
+        coastline (its cache built already: :mod:`usvplan.io.builtin`).
     spec
         The world grid; its CRS is the planning CRS (metres).
     window
@@ -37,6 +39,8 @@ def read_chart(path: str, spec: GridSpec, window: BBox, options: ChartOptions) -
         Layer choice and the raster and ENC options.
     """
     local_crs = spec.crs
+    if is_builtin(path):
+        return read_builtin_chart(path, local_crs, window)
     check_readable(path)
     if path.lower().endswith(".bsb"):
         raise FileInputError(path, _bsb_hint(path))

@@ -78,7 +78,7 @@ _ROOT_ATTRIBUTES = {
 }
 
 # Characters XML 1.0 cannot hold at all, even escaped.
-_XML_ILLEGAL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
+XML_ILLEGAL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
 
 
 @dataclass(frozen=True)
@@ -116,7 +116,7 @@ def _o(tag: str) -> str:
 
 def _text(parent: ET.Element, tag: str, text: str) -> ET.Element:
     el = ET.SubElement(parent, tag)
-    el.text = _XML_ILLEGAL.sub("", text)
+    el.text = XML_ILLEGAL.sub("", text)
     return el
 
 
@@ -168,15 +168,16 @@ def ascii_name(text: str, limit: int = MAX_ROUTE_NAME, default: str = "ROUTE") -
     return name or default[:limit]
 
 
-def route_parts(n: int, max_points: int) -> list[tuple[int, int]]:
+def route_parts(n: int, max_points: int, param: str = "max_route_points") -> list[tuple[int, int]]:
     """Index ranges ``(start, stop)`` of the chained parts of an ``n``-point route.
 
     Every part has at most ``max_points`` points and begins with the last
     point of the part before it: 600 points at most 250 per part are
-    ``[(0, 250), (249, 499), (498, 600)]``.
+    ``[(0, 250), (249, 499), (498, 600)]``. ``param`` names the parameter
+    ``max_points`` comes from in the error when it is under 2.
     """
     if max_points < 2:
-        raise ParameterError("max_route_points", f"must be 2 or more to chain routes, not {max_points}")
+        raise ParameterError(param, f"must leave room for 2 or more points a part to chain them, not {max_points}")
     parts: list[tuple[int, int]] = []
     start = 0
     while n > 0:
@@ -188,14 +189,15 @@ def route_parts(n: int, max_points: int) -> list[tuple[int, int]]:
     return parts
 
 
-def _part_names(route_name: str, count: int) -> list[str]:
+def part_names(route_name: str, count: int, limit: int = MAX_ROUTE_NAME) -> list[str]:
+    """Printable-ASCII route names of at most ``limit`` characters, ``"NAME k/n"`` when split."""
     if count == 1:
-        return [ascii_name(route_name)]
+        return [ascii_name(route_name, limit)]
     names = []
     for k in range(1, count + 1):
         suffix = f"{k}/{count}"
-        base = ascii_name(route_name, max(0, MAX_ROUTE_NAME - len(suffix) - 1))
-        names.append(f"{base} {suffix}"[-MAX_ROUTE_NAME:].strip())
+        base = ascii_name(route_name, max(0, limit - len(suffix) - 1))
+        names.append(f"{base} {suffix}"[-limit:].strip())
     return names
 
 
@@ -304,7 +306,7 @@ def _build(plan: GpxPlan) -> tuple[str, list[str]]:
     if plan.start is not None:
         _text(metadata, _g("time"), _utc_text(plan.start))
     _waypoints(root, plan.waypoints, guid)
-    names = _part_names(plan.route_name, len(parts))
+    names = part_names(plan.route_name, len(parts))
     _routes(root, plan, parts, names, guid)
     if plan.track:
         _track(root, plan, guid)

@@ -16,7 +16,8 @@ from shapely.geometry import box
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.chart import Chart, VectorChart
-from usvplan.crs import parse_crs, utm_crs_for
+from usvplan.crs import WGS84, parse_crs, utm_crs_for
+from usvplan.datum import Datum
 from usvplan.errors import AreaOnLandError, FileInputError, GridTooLargeError
 from usvplan.grid.spec import GridSpec, grid_spec_for
 from usvplan.io.charts import read_charts
@@ -38,7 +39,9 @@ class WorldRequest:
     Attributes
     ----------
     area
-        Search area file (``-`` for stdin).
+        Search area file (``-`` for stdin); ignored when ``datum`` is given.
+    datum
+        A datum and radius or square to make the area from, or ``None``.
     charts
         Chart files.
     chart_options
@@ -56,6 +59,7 @@ class WorldRequest:
 
     area: str
     charts: tuple[str, ...]
+    datum: Datum | None = None
     chart_options: ChartOptions = field(default_factory=ChartOptions)
     grid: GridParams = field(default_factory=GridParams)
     safety_m: float = 20.0
@@ -113,7 +117,11 @@ def load_world(req: WorldRequest, widen: bool = True) -> LoadedWorld:
     water there is built at the asked resolution and kept if it reaches
     more, and said in the world's notes.
     """
-    area_input = read_area(req.area, area_crs=req.area_crs)
+    area_input = (
+        AreaInput(source=req.datum.label, geometry=req.datum.area(), crs=WGS84)
+        if req.datum is not None
+        else read_area(req.area, area_crs=req.area_crs)
+    )
     crs = local_crs_for(area_input, req.crs)
     area_local = area_input.to(crs)
     loaded = _load(req, area_input, area_local, crs, req.grid)

@@ -31,8 +31,17 @@ from usvplan import __version__
 from usvplan.crs import WGS84, crs_label, to_crs, transformer
 from usvplan.errors import ParameterError
 from usvplan.io.atomic import OutputSet
+from usvplan.io.exports import ExportRoute
 from usvplan.io.geojson import STYLE, dumps, feature_collection
 from usvplan.io.gpx import GpxPlan, GpxWaypoint, write_gpx
+from usvplan.io.plan_exports import (
+    DEFAULT_FORMATS,
+    SINGLE_FILES,
+    SPLIT_FILES,
+    ExportOptions,
+    export_texts,
+    family,
+)
 from usvplan.io.report_md import write_report_md
 from usvplan.mission import Mission
 from usvplan.report import Report, RunInfo, build_report, rounded
@@ -167,15 +176,18 @@ def write_mission_gpx(path: str | os.PathLike[str], mission: Mission, info: RunI
     return write_gpx(path, plan)
 
 
+def write_area_geojson(path: str | os.PathLike[str], mission: Mission, info: RunInfo) -> None:
+    """Write the search area alone (RFC 7946), named by where it came from."""
+    area = to_crs(mission.world.area, info.crs, WGS84)
+    with open(path, "w", encoding="utf-8", newline="\n") as fh:
+        fh.write(dumps(feature_collection([(area, {"kind": "area", "name": info.area, **STYLE["area"]})])))
+
+
 def write_report(path: str | os.PathLike[str], report: Report) -> None:
     """Write the report as indented JSON with a trailing newline."""
     with open(path, "w", encoding="utf-8", newline="\n") as fh:
         json.dump(report.as_dict(), fh, indent=2, ensure_ascii=False, allow_nan=False)
         fh.write("\n")
-
-
-#: The files ``--out DIR`` gets, the map last (``--no-map`` drops it).
-FOLDER_FILES = ("route.geojson", "route.gpx", "report.json", "report.md", "map.png")
 
 
 @dataclass(frozen=True)
@@ -205,30 +217,85 @@ class PlanFiles:
     Attributes
     ----------
     folder
-        ``--out DIR``: every file of :data:`FOLDER_FILES` in it, or ``None``.
+        ``--out DIR``: the files of ``formats`` in it, or ``None``.
     geojson
-        ``-o FILE``: the GeoJSON to a file, or to stdout with ``-``; or ``None``.
-    map
-        Draw ``map.png`` in the folder.
+        ``-o FILE``: the GeoJSON to a file, or to stdout with ``-``; or
+        ``None``. Stdout when neither this nor ``folder`` is given.
+    formats
+        What the folder gets (:data:`~usvplan.io.plan_exports.FORMATS`).
+    exports
+        How the autopilot missions are cut.
+    area_file
+        Write the search area as ``area.geojson`` in the folder too (an
+        area made from a datum, which no file of the user's holds).
     """
 
     folder: Path | None = None
     geojson: str | None = None
-    map: bool = True
+    formats: tuple[str, ...] = DEFAULT_FORMATS
+    exports: ExportOptions = ExportOptions()
+    area_file: bool = False
 
     def __post_init__(self) -> None:
         if self.folder is None and self.geojson is None:
-            raise ParameterError("out", "or {} is needed: --out DIR for the files, -o - for GeoJSON on stdout", ("output",))
+            # A pipeline's default: the GeoJSON on stdout, every message on stderr.
+            object.__setattr__(self, "geojson", "-")
 
     def targets(self, outputs: OutputSet) -> dict[str, Path]:
-        """The output paths by role, each checked now, before any work (exists, writable)."""
+        """The output paths by role, each checked now, before any work (exists, writable).
+
+        A split format (``plan``, ``waypoints``, ``rtz``) is checked by its
+        first file's name and by any file of its family already there.
+        """
         out: dict[str, Path] = {}
         if self.folder is not None:
-            for name in FOLDER_FILES if self.map else FOLDER_FILES[:-1]:
-                out[name] = outputs.check(self.folder / name)
+            for fmt in self.formats:
+                for name in SINGLE_FILES.get(fmt, ()):
+                    out[name] = outputs.check(self.folder / name)
+                if fmt in SPLIT_FILES:
+                    stem, suffix = SPLIT_FILES[fmt]
+                    outputs.check(self.folder / f"{stem}{suffix}")
+                    for old in family(self.folder, fmt):
+                        outputs.check(old)
+            if self.area_file:
+                out["area.geojson"] = outputs.check(self.folder / "area.geojson")
         if self.geojson is not None and self.geojson != "-":
             out["-o"] = outputs.check(self.geojson)
         return out
+
+
+def export_route(mission: Mission, info: RunInfo, options: ExportOptions) -> ExportRoute:
+    """The route for the autopilot, ECDIS, KML and NMEA writers, in WGS 84 degrees."""
+    m = mission
+    crs = info.crs
+    return ExportRoute(
+        points=[(float(p[0]), float(p[1])) for p in _lonlat(m.gpx_route, crs)],
+        speed_kn=m.params.vehicle.speed_kn,
+        turn_radius_m=m.turn_radius_m,
+        xtd_m=m.world.safety_m,
+        guid_seed=guid_seed(m, info),
+        csp=None if m.plan.csp is None else tuple(float(v) for v in _lonlat([m.plan.csp], crs)[0]),  # type: ignore[arg-type]
+        max_mission_items=options.max_mission_items,
+        creator=f"usvplan {__version__}",
+    )
+
+
+def _write_exports(outputs: OutputSet, files: PlanFiles, mission: Mission, info: RunInfo) -> list[str]:
+    """Stage the export files (missions, RTZ, KML, NMEA); remove stale parts of split formats. Return their names."""
+    if files.folder is None or not any(f in files.formats for f in (*SPLIT_FILES, "kml", "nmea")):
+        return []
+    route = export_route(mission, info, files.exports)
+    track = [(float(p[0]), float(p[1])) for p in _lonlat(mission.track, info.crs)]
+    texts = export_texts(files.formats, route, track)
+    for name, text in texts:
+        with open(outputs.stage(files.folder / name), "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+    written = {name for name, _ in texts}
+    for fmt in SPLIT_FILES:
+        if fmt in files.formats:
+            # Parts of an earlier, longer plan would be loaded as if they were this one's.
+            outputs.remove_on_commit([p for p in family(files.folder, fmt) if p.name not in written])
+    return [name for name, _ in texts]
 
 
 def write_plan(
@@ -243,7 +310,11 @@ def write_plan(
         for key in ("route.geojson", "-o"):
             if key in targets:
                 write_mission_geojson(outputs.stage(targets[key]), mission, crs)
-        report = build_report(mission, info, runtime_s, route_names)
+        if "area.geojson" in targets:
+            write_area_geojson(outputs.stage(targets["area.geojson"]), mission, info)
+        exported = _write_exports(outputs, files, mission, info)
+        written = sorted({k for k in targets if k != "-o"} | set(exported))
+        report = build_report(mission, info, runtime_s, route_names, files=written)
         if "report.json" in targets:
             write_report(outputs.stage(targets["report.json"]), report)
         if "report.md" in targets:

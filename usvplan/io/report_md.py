@@ -10,12 +10,18 @@ from __future__ import annotations
 import os
 
 from usvplan.report import BypassNote, Report
+from usvplan.units import NM_M
 
 MAX_BYPASS_ROWS = 30
 
 
 def _km2(m2: float | None) -> str:
-    return "-" if m2 is None else f"{m2 / 1e6:.3f} km²"
+    return "-" if m2 is None else f"{m2 / 1e6:.3f} km² ({m2 / NM_M**2:.3f} NM²)"
+
+
+def _km(m: float | None) -> str:
+    """A distance as mariners and engineers both read it: km and nautical miles."""
+    return "-" if m is None else f"{m / 1000:.2f} km ({m / NM_M:.2f} NM)"
 
 
 def _pct(v: float | None, nd: int = 2) -> str:
@@ -34,13 +40,6 @@ def _duration(seconds: float | None) -> str:
     return f"{h} h {mm:02d} min"
 
 
-def _lonlat(p: list[float] | None) -> str:
-    if p is None:
-        return "-"
-    lon, lat = p
-    return f"{abs(lat):.5f}° {'N' if lat >= 0 else 'S'}, {abs(lon):.5f}° {'E' if lon >= 0 else 'W'}"
-
-
 def render(report: Report) -> str:
     """The Markdown text of a report."""
     area_name = os.path.basename(report.inputs.area)
@@ -54,6 +53,8 @@ def render(report: Report) -> str:
         "",
     ]
     lines += _search(report) + _coverage(report) + _route(report) + _obstacles(report.bypasses)
+    if report.files:
+        lines += ["## Files", "", ", ".join(f"`{f}`" for f in report.files), ""]
     lines += ["## Warnings", ""]
     lines += [f"- {w}" for w in report.warnings] if report.warnings else ["None."]
     lines.append("")
@@ -70,22 +71,29 @@ def _search(r: Report) -> list[str]:
         f"| Search area | {_km2(g.area_m2)} ({p.crs}, {p.resolution_m:g} m cells) |",
         f"| Charts | {', '.join(os.path.basename(c) for c in r.inputs.charts)} |",
     ]
+    # The built-in coastline's licence asks for attribution wherever it is used.
+    lines += [
+        f"| Built-in coastline | {note.partition(': ')[2].rpartition(': ')[0]} |"
+        for note in r.inputs.chart_notes
+        if note.startswith("builtin:")
+    ]
     if r.inputs.unknown:
         lines.append(f"| Unknown obstacles (sensor only) | {os.path.basename(r.inputs.unknown)} |")
     c = r.cells
     if c.layout == "cells":
         pattern = (
             f"parallel track laid on the chart: {lanes.sailed} lanes in {c.count} boustrophedon blocks, "
-            f"spacing {p.spacing_m:g} m, first course {p.angle_deg:.1f}° true"
+            f"spacing {p.spacing_m:g} m ({(p.spacing_m or 0.0) / NM_M:.3f} NM), first course {p.angle_deg:.1f}° true"
         )
     else:
         pattern = (
-            f"parallel track over the whole area: {lanes.sailed} of {lanes.count} lanes sailed, spacing {p.spacing_m:g} m, "
+            f"parallel track over the whole area: {lanes.sailed} of {lanes.count} lanes sailed, "
+            f"spacing {p.spacing_m:g} m ({(p.spacing_m or 0.0) / NM_M:.3f} NM), "
             f"first course {p.angle_deg:.1f}° true"
         )
     return lines + [
         f"| Pattern | {pattern} |",
-        f"| Commence search point | {_lonlat(r.csp)} |",
+        *[f"| {'Commence search point' if k.name == 'CSP' else 'End'} ({k.name}) | {k.position} |" for k in r.marks],
         f"| Vehicle | {p.speed_kn:g} kn, turn rate {p.turn_rate_deg_s:g}°/s (radius {p.turn_radius_m:.1f} m), "
         f"safety distance {p.safety_m:g} m |",
         f"| Sensor | range {p.sensor_range_m:g} m |",
@@ -128,11 +136,11 @@ def _route(r: Report) -> list[str]:
         "",
         "| | |",
         "|---|---|",
-        f"| Length | {(path.length_m or 0.0) / 1000:.2f} km |",
-        f"| Lower bound (water to search / S) | {(path.lower_bound_m or 0.0) / 1000:.2f} km: "
+        f"| Length | {_km(path.length_m)} |",
+        f"| Lower bound (water to search / S) | {_km(path.lower_bound_m)}: "
         f"the route is {_ratio(path.length_m, path.lower_bound_m)} of it |",
-        f"| Planned transits between blocks, gap-filling visits | {(path.transit_length_m or 0.0) / 1000:.2f} km, "
-        f"{(path.coast_pass_length_m or 0.0) / 1000:.2f} km |",
+        f"| Planned transits between blocks, gap-filling visits | {_km(path.transit_length_m)}, "
+        f"{_km(path.coast_pass_length_m)} |",
         f"| Time at {p.speed_kn:g} kn | {_duration(path.duration_s)} |",
         f"| Obstacles met | {path.hit_points} (bypasses {(path.bypass_length_m or 0.0) / 1000:.2f} km) |",
         f"| Turns over 30° | {path.turns} |",
@@ -140,7 +148,9 @@ def _route(r: Report) -> list[str]:
         f"| Sharpest turn | {turning.max_turn_deg if turning.max_turn_deg is not None else '-'}° |",
         f"| Turning radius {turning.turn_radius_m:g} m held | {'yes' if turning.satisfied else 'no'} |",
         f"| Outside the search area | {(path.outside_area_length_m or 0.0) / 1000:.2f} km, at most {_m(path.outside_area_max_m)} |",
-        f"| GPX | {path.gpx_routes} chained route{'' if path.gpx_routes == 1 else 's'}, {path.gpx_route_points} points |",
+        f"| GPX | {path.gpx_routes} chained route{'' if path.gpx_routes == 1 else 's'}, {path.gpx_route_points} points |"
+        if path.gpx_routes
+        else f"| GPX | not written ({path.gpx_route_points} turn points) |",
         "",
     ]
 
