@@ -13,6 +13,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "usvplan"
 LAYERS: list[set[str]] = [
     {"usvplan", "usvplan.errors", "usvplan.units", "usvplan.geometry", "usvplan.timing"},
     {"usvplan.params", "usvplan.crs"},
+    {"usvplan.datum"},
     {"usvplan.chart", "usvplan.grid.spec", "usvplan.grid.components", "usvplan.order.tour"},
     {"usvplan.grid", "usvplan.grid.line", "usvplan.grid.dilate", "usvplan.binarize", "usvplan.order"},
     {"usvplan.grid.follow", "usvplan.sensor"},
@@ -34,6 +35,7 @@ LAYERS: list[set[str]] = [
     {"usvplan.sim"},
     {"usvplan.mission"},
     {"usvplan.pipeline", "usvplan.report", "usvplan.scenarios"},
+    {"usvplan.compare"},
     # Writers of typed results.
     {"usvplan.io.mapplot", "usvplan.io.report_md"},
     {"usvplan.io.plan_files"},

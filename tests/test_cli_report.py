@@ -45,9 +45,11 @@ def test_out_dir_holds_all_five_files(sample: Path, tmp_path: Path, capsys) -> N
     assert main(bay(sample) + ["--out", str(out)]) == 0
     assert sorted(p.name for p in out.iterdir()) == ["map.png", "report.json", "report.md", "route.geojson", "route.gpx"]
     img = matplotlib.image.imread(out / "map.png")
-    assert img.shape[:2] == (1200, 1600)
+    # Shaped to the area: the long side 1600 pixels (the bay is wider than tall).
+    assert img.shape[1] == 1600 and 900 < img.shape[0] < 1600
     # The map is not blank: land, searched water, the route's dark blue.
-    colours = {tuple((img[::7, ::7, :3].reshape(-1, 3) * 255).round().astype(int)[i]) for i in range(0, 39000, 13)}
+    pixels = (img[::7, ::7, :3].reshape(-1, 3) * 255).round().astype(int)
+    colours = {tuple(pixels[i]) for i in range(0, len(pixels), 13)}
     assert len(colours) > 6
 
 
