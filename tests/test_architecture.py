@@ -38,9 +38,11 @@ LAYERS: list[set[str]] = [
     {"usvplan.compare"},
     # Writers of typed results.
     {"usvplan.io.mapplot", "usvplan.io.report_md"},
+    {"usvplan.io.compare_files"},
     {"usvplan.io.plan_files"},
     {"usvplan.cli.app", "usvplan.cli.messages", "usvplan.cli.options"},
     {"usvplan.cli.chart", "usvplan.cli.plan"},
+    {"usvplan.cli.compare"},
     {"usvplan.cli"},
     {"usvplan.__main__"},
 ]

@@ -114,6 +114,7 @@ def vehicle_world(world: GridWorld, truth: TrueWorld, params: MissionParams) -> 
         safety_m=world.safety_m,
         turn_radius_m=params.vehicle.turn_radius_m,
         patience=params.sweep.bridge_factor,
+        seed=params.seed,
     )
     avoider = make_avoider(params.planner, ctx)
     follow_mask = ~truth.obstacle if avoider.clearance == "contact" else truth.safe

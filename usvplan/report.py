@@ -51,6 +51,9 @@ class RunInfo:
         One line per chart on what was read.
     warnings
         Warnings raised while planning.
+    load_s
+        Seconds spent reading the area and charts and building the grid
+        world (rasterising, the safety expansion, the labelling).
     """
 
     area: str
@@ -59,6 +62,7 @@ class RunInfo:
     crs: CRS
     chart_descriptions: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()
+    load_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -467,7 +471,7 @@ def build_report(
         coverage=coverage_section(m.coverage, m.fill.before, len(m.fill.points)),
         bypasses=_bypasses(m, pos),
         warnings=list(info.warnings),
-        runtime_s={k: round(v, 3) for k, v in {"total": runtime_s, **m.timings_s}.items()},
+        runtime_s={k: round(v, 3) for k, v in {"total": runtime_s, "load_world": info.load_s, **m.timings_s}.items()},
         nautical=_nautical(path, m.plan.spacing_m, m.params.vehicle.speed_kn, m.coverage),
         marks=_marks(m, pos),
         files=list(files),

@@ -144,3 +144,62 @@ def mode3() -> PaperWorld:
     obstacle = jagged(outline, amplitude=1.2, step=4.0, seed=3)
     area = box(100.0, 120.0, 270.0, 320.0)
     return PaperWorld("mode3", _world("mode3", obstacle, (90.0, 60.0, 280.0, 380.0), area), start, end, obstacle)
+
+
+@dataclass(frozen=True, eq=False)
+class CoverageWorld:
+    """One of the section 4.3 environments: an area with an obstacle field, swept by whole-area lanes."""
+
+    name: str
+    world: GridWorld
+    obstacles: tuple[Polygon, ...]
+
+    def params(self, planner: str) -> MissionParams:
+        """The paper's set-up: sensor 80, safety 2, lanes over the whole area, no gap-filling."""
+        return MissionParams(
+            sweep=SweepParams(spacing_m=SPACING, angle_deg=0.0, layout="lanes"),
+            sensor=SensorParams(range_m=SENSOR_RANGE),
+            vehicle=Vehicle(speed_kn=1.0, turn_rate_deg_s=15.0),
+            planner=planner,
+            fill=False,
+        )
+
+
+def _ring(cx: float, cy: float, r: float, n: int, phase: float = 0.0) -> Polygon:
+    return Polygon([(cx + r * math.cos(phase + 2 * math.pi * k / n), cy + r * math.sin(phase + 2 * math.pi * k / n)) for k in range(n)])
+
+
+def environment(kind: str) -> CoverageWorld:
+    """Section 4.3's environment 1 (``"convex"``: convex obstacles) or 2 (``"concave"``: U, L and C shapes).
+
+    The paper shows them only in its figure 23; these are drawn in the same
+    spirit: a 480 x 340 unit area swept by lanes running north, obstacles
+    across the lanes, some narrower and some wider than the sensor's reach.
+    """
+    if kind == "convex":
+        obstacles: tuple[Polygon, ...] = (
+            _ring(70.0, 120.0, 22.0, 24),
+            box(150.0, 200.0, 200.0, 260.0),
+            _ring(300.0, 90.0, 30.0, 6, 0.3),
+            Polygon([(380.0, 180.0), (440.0, 170.0), (410.0, 250.0)]),
+            _ring(250.0, 250.0, 14.0, 16),
+        )
+    elif kind == "concave":
+        u = box(60.0, 140.0, 140.0, 220.0).difference(box(80.0, 160.0, 120.0, 230.0))
+        ell = box(200.0, 60.0, 290.0, 80.0).union(box(270.0, 60.0, 290.0, 150.0))
+        c = box(330.0, 180.0, 420.0, 280.0).difference(box(350.0, 200.0, 430.0, 260.0))
+        obstacles = (u, ell, c, _ring(200.0, 260.0, 16.0, 20))
+    else:
+        raise ValueError(f"no environment {kind!r}: convex or concave")
+    area = box(20.0, 20.0, 500.0, 360.0)
+    spec = GridSpec(west=-0.5, north=380.5, resolution=1.0, rows=381, cols=521, crs=CRS.from_epsg(32651))
+    chart = VectorChart(
+        source=f"section 4.3 {kind}",
+        obstacles=GeometryCollection(list(obstacles)),
+        walls=GeometryCollection(),
+        coverage=None,
+        extent=(0.0, 0.0, 520.0, 380.0),
+        description=f"section 4.3's {kind} environment, drawn after figure 23",
+    )
+    world = build_world(area, [chart], spec, SAFETY, clearance="centres")
+    return CoverageWorld(f"environment {1 if kind == 'convex' else 2} ({kind})", world, obstacles)

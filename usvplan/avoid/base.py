@@ -100,6 +100,10 @@ class AvoidContext:
         obstacle's depth along the M-line, plus two spacings, without
         rejoining it turns back and goes round the other side (the price the
         global plan used to keep the obstacle in the lane).
+    seed
+        The mission's seed (``--seed``), for avoiders that draw random
+        numbers (``apf``, ``rrt``); each draws from a generator seeded with
+        it and the hit, so a bypass does not depend on the ones before it.
     """
 
     sensor: RangeSensor
@@ -107,6 +111,7 @@ class AvoidContext:
     safety_m: float = 0.0
     turn_radius_m: float = 0.0
     patience: float = 3.0
+    seed: int = 0
 
 
 class Avoider(Protocol):

@@ -394,6 +394,9 @@ OPTION_OF = {
     "radius_nm": "--radius",
     "box_nm": "--box",
     "area": "AREA",
+    "planners": "--planners",
+    "paper": "--paper",
+    "repeats": "--repeats",
     "max_mission_items": "--max-mission-items",
 }
 

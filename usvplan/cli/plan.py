@@ -216,20 +216,22 @@ def _plan(
     """Load the world and plan the mission; print the warnings raised on the way."""
     prepare_builtin(request.charts, say)
     with _recorded_warnings() as notes:
+        t_load = time.perf_counter()
         with say.status("reading and rasterising the charts"):
             loaded = load_world(request)
+        load_s = time.perf_counter() - t_load
         unknown_geom = (
             read_obstacle_polygons(unknown, loaded.crs, loaded.spec.bounds, request.chart_options.enc.hazard_radius_m)
             if unknown is not None
             else None
         )
-        params = _placed(params, loaded, start_lonlat)
+        params = placed(params, loaded, start_lonlat)
         with say.progress("planning") as progress:
             try:
                 mission = plan_mission(loaded.world, loaded.area_local, params, unknown_geom, progress=progress)
             except UnknownCoversAreaError as exc:
                 raise FileInputError(str(unknown), f"these obstacles {exc}") from None
-    info = _run_info(loaded, request.charts, unknown, notes, mission)
+    info = dataclasses.replace(_run_info(loaded, request.charts, unknown, notes, mission), load_s=load_s)
     for line in info.warnings:
         say.warn(line)
     for c in loaded.charts:
@@ -271,7 +273,7 @@ def _recorded_warnings() -> Iterator[list[str]]:
             notes.extend(str(w.message) for w in caught)
 
 
-def _placed(params: MissionParams, loaded: LoadedWorld, start_lonlat: XY | None) -> MissionParams:
+def placed(params: MissionParams, loaded: LoadedWorld, start_lonlat: XY | None) -> MissionParams:
     """The parameters with the launch position and true north on the loaded world's grid."""
     start_xy: XY | None = None
     if start_lonlat is not None:

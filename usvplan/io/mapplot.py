@@ -598,3 +598,41 @@ def _north_arrow(ax: Axes, bounds: tuple[float, float, float, float], grid_north
                             head_length=length * 0.35, length_includes_head=True, color="black", zorder=_Z_TEXT))
     ax.text(cx + dx / 2 * 1.4, cy + dy / 2 * 1.4, "N", ha="center", va="center", fontsize=12, fontweight="bold",
             zorder=_Z_TEXT, path_effects=[patheffects.withStroke(linewidth=3, foreground="white")])
+
+
+def draw_panel(ax: Axes, mission: Mission, title: str) -> None:
+    """Draw one mission on an axes of a larger figure (``usvplan compare``'s routes side by side).
+
+    The chart classes, the area, the lanes, the route and its parts, the
+    marks; no legend, graticule or scale bar (the figure has one legend for
+    all panels).
+    """
+    m = mission
+    west, south, east, north = m.world.spec.bounds
+    fig = ax.get_figure(root=True)
+    assert isinstance(fig, Figure)
+    width_in = ax.get_position().width * fig.get_figwidth()
+    ax.imshow(_classes(m), extent=(west, east, south, north), origin="upper", cmap=ListedColormap(_COLOURS),
+              vmin=0, vmax=len(_COLOURS) - 1, interpolation="nearest", zorder=_Z_CHART)
+    plan = _Plan(m, width_in * DPI / (east - west))
+    plan.draw(ax, (east - west) / (width_in * 72.0))
+    ax.set_xlim(west, east)
+    ax.set_ylim(south, north)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.set_title(title, fontsize=_FONT)
+
+
+def panel_legend() -> list[Artist]:
+    """The legend entries :func:`draw_panel` may draw (the chart's classes and the route's parts)."""
+    return [
+        Patch(color=_COLOURS[_LAND], label="land, obstacles"),
+        Patch(color=_COLOURS[_SEARCHED], label="water searched"),
+        Patch(color=_COLOURS[_MISSED], label="water missed"),
+        Line2D([], [], color=_ROUTE, lw=1.2, label="route"),
+        Line2D([], [], color=_TRANSIT, lw=1.8, ls=(0, (4, 2)), label="transit"),
+        Line2D([], [], color=_FILL, lw=2.4, ls=(0, (0.5, 1.6)), dash_capstyle="round", label="gap-filling leg"),
+        Line2D([], [], color=_BYPASS, lw=1.8, label="way round an obstacle"),
+        Line2D([], [], marker="o", color="#ffd92f", mec="black", lw=0, ms=7, label="obstacle met"),
+    ]
