@@ -100,19 +100,23 @@ def test_gshhg_agrees_with_the_shipped_extract_of_the_same_data(first_run: subpr
     assert abs((ref & mask).sum() - (got & mask).sum()) / mask.sum() < 0.003
 
 
-def test_osm_and_gshhg_see_the_same_coast_roughly(first_run: subprocess.CompletedProcess[str], capsys: pytest.CaptureFixture[str],
-                                                  tmp_path: Path) -> None:
-    # The OSM cache built through the CLI, saying so; the report names its licence.
+def test_the_osm_provider_reads_its_own_cache_and_names_its_licence(
+    first_run: subprocess.CompletedProcess[str], capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    # The OSM extract itself takes 40 s to build (its agreement with real charts is
+    # measured in benchmarks/bench_builtin.py): here its cache holds two islands of our own,
+    # in the bay's east, so that what is read can be told from GSHHG's coast.
+    islands = np.asarray([Point(121.585, 38.82).buffer(0.004), Point(121.59, 38.84).buffer(0.003)], dtype=object)
+    builtin._write_pieces(str(builtin.cache_path(builtin.PROVIDERS["osm"])), islands)
     assert main(["plan", str(AREA), "--spacing", "283", "--chart", "builtin:osm", "--out", str(tmp_path / "p")]) == 0
-    assert "building the built-in coastline cache (osm)" in capsys.readouterr().err
+    assert "building" not in capsys.readouterr().err
     md = (tmp_path / "p/report.md").read_text()
     assert "(c) OpenStreetMap contributors" in md and "Open Database License" in md
-    gshhg, mask, crs = _water("builtin:gshhg")
-    osm, _, _ = _water("builtin:osm", crs)
-    water_g, water_o = (gshhg & mask).sum(), (osm & mask).sum()
-    # Two independent surveys of one coast: land shares differ, but by little in this bay.
-    assert abs(water_g - water_o) / mask.sum() < 0.05
-    assert ((gshhg != osm) & mask).sum() / mask.sum() < 0.1
+    report = json.loads((tmp_path / "p/report.json").read_text())
+    assert report["inputs"]["charts"] == ["builtin:osm"]
+    land_km2 = report["grid"]["land_m2"] / 1e6
+    expected = sum(shapely.area(shapely.transform(g, lambda c: c * [86.7e3, 111.0e3])) for g in islands) / 1e6
+    assert land_km2 == pytest.approx(expected, rel=0.1)
 
 
 def test_the_cut_pieces_make_up_the_polygon() -> None:

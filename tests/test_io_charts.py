@@ -294,3 +294,36 @@ def test_two_charts_combine_as_a_union_of_obstacles(sample: Path) -> None:
     both = load(area, d / "dalian_bay_gshhs_f_land.shp", d / "dalian_gshhs_f_landwater_utm51n_20m.tif",
                 raster=RasterOptions(water_values=(1,))).world
     assert np.array_equal(both.free, one.free & tif.free)
+
+
+def test_a_full_raster_sheet_is_read_over_the_window_and_agrees_with_the_enc(sample: Path) -> None:
+    # NOAA 19350 is a 215 Mpx sheet georeferenced by GCPs only: read over the
+    # grid's window, decimated to what 10 m cells need; the ENC of the same
+    # water (US4HA23M) is the truth.
+    kap = data_path("rnc/noaa_19350/19350_1.KAP")
+    enc = data_path("enc/US4HA23M/US4HA23M.000")
+    area = str(sample / "areas/maalaea_bay_area.geojson")
+    grid = GridParams(resolution_m=10.0)
+    rnc = load_world(WorldRequest(area=area, charts=(str(kap),), grid=grid))
+    ref = load_world(WorldRequest(area=area, charts=(str(enc),), grid=grid, crs=rnc.crs.to_string()))
+    chart = rnc.charts[0]
+    assert isinstance(chart, RasterChart)
+    # Far fewer pixels than the sheet, still at least 3 a cell side.
+    assert chart.classes.size < 0.1 * 12948 * 16596
+    assert 10.0 / chart.pixel_size_m >= 3.0
+    reach, ref_reach = rnc.world.water_cells[1], ref.world.water_cells[1]
+    assert abs(reach - ref_reach) / ref_reach < 0.05
+
+
+def test_only_water_cut_off_at_the_grid_edge_can_join_beyond_it() -> None:
+    from usvplan.grid.components import cut_off_at_edge
+
+    free = np.zeros((10, 10), dtype=bool)
+    free[4:6, 4:6] = True  # a pond inside the grid
+    free[0:2, 7:9] = True  # water on the grid's edge
+    sea = np.zeros_like(free)
+    area = np.ones_like(free)
+    assert cut_off_at_edge(free, sea, area) == 4
+    assert cut_off_at_edge(free, free, area) == 0
+    area[0, :] = False
+    assert cut_off_at_edge(free, sea, area) == 2

@@ -84,3 +84,18 @@ class ObstacleLabels:
             box = self.boxes[lab - 1] if lab > 0 else None
             self._perimeters[lab] = perimeter(self.labels, lab, box)
         return self._perimeters[lab]
+
+
+def cut_off_at_edge(free: Mask, sea: Mask, area_mask: Mask) -> int:
+    """Cells of the area's water cut off from its sea whose water reaches the grid's edge.
+
+    Only such water can join the sea beyond the grid (round a headland
+    outside the margin); water cut off inside the grid (a lagoon, a pond)
+    cannot, however wide the margin.
+    """
+    labels, n = ndimage.label(free & ~sea, structure=FOUR)
+    if n == 0:
+        return 0
+    edge = np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
+    edge = edge[edge > 0]
+    return int(np.count_nonzero(np.isin(labels, edge) & area_mask))

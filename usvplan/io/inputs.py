@@ -19,6 +19,7 @@ from usvplan.chart import Chart, VectorChart
 from usvplan.crs import WGS84, parse_crs, utm_crs_for
 from usvplan.datum import Datum
 from usvplan.errors import AreaOnLandError, FileInputError, GridTooLargeError
+from usvplan.grid.components import cut_off_at_edge
 from usvplan.grid.spec import GridSpec, grid_spec_for
 from usvplan.io.charts import read_charts
 from usvplan.io.vector import AreaInput, read_area
@@ -128,6 +129,10 @@ def load_world(req: WorldRequest, widen: bool = True) -> LoadedWorld:
     water, reach = loaded.world.water_cells
     if not widen or water == 0 or water - reach <= CUT_OFF_SHARE * water:
         return loaded
+    w = loaded.world
+    if cut_off_at_edge(w.free, w.sea, w.area_mask) <= CUT_OFF_SHARE * water:
+        # What is cut off lies inside the grid (a lagoon, a pond): no margin joins it.
+        return loaded
     margin = _joining_margin(req, area_input, area_local, crs)
     if margin is None:
         return loaded
@@ -174,8 +179,11 @@ def world_warnings(loaded: LoadedWorld) -> tuple[str, ...]:
 def _joining_margin(req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS) -> float | None:
     """The smallest wider margin that joins more of the area's water to its sea, tried on a coarse grid."""
     res = req.grid.resolution_m
-    cells = grid_spec_for(area_local, dataclasses.replace(req.grid, max_cells=2**62), crs).cells
-    coarse_res = res * max(1.0, math.ceil(math.sqrt(cells / COARSE_TRIAL_CELLS)))
+    # One trial resolution for every margin, coarse enough for the widest
+    # (connectivity only: a channel it closes is found again at full resolution).
+    widest = dataclasses.replace(req.grid, margin_m=max(WIDER_MARGINS_M), max_cells=2**62)
+    cells = grid_spec_for(area_local, widest, crs).cells
+    coarse_res = res * max(2.0, math.ceil(math.sqrt(cells / COARSE_TRIAL_CELLS)))
     coarse = dataclasses.replace(req.grid, resolution_m=coarse_res, max_cells=4 * COARSE_TRIAL_CELLS)
     try:
         base = _share_reached(req, area_input, area_local, crs, coarse)

@@ -22,6 +22,7 @@ import rasterio.warp
 import shapely
 from affine import Affine
 from pyproj import CRS
+from rasterio.control import GroundControlPoint
 from rasterio.errors import RasterioIOError
 from rasterio.transform import from_gcps
 from rasterio.windows import Window, from_bounds
@@ -85,16 +86,7 @@ def read_raster_chart(path: str, spec: GridSpec, window: BBox, options: RasterOp
         crs, transform, gcps = _georeferencing(ds, path)
         if options.band > ds.count:
             raise FileInputError(path, f"has {ds.count} band(s), no band {options.band} (--band)")
-        win: Window | None = None
-        if transform is not None:
-            src_bounds = to_crs(box(*window), local_crs, crs).bounds
-            win = from_bounds(*src_bounds, transform=transform).round_offsets().round_lengths()
-            win = win.intersection(Window(0, 0, ds.width, ds.height)) if _overlaps(win, ds) else None
-            if win is None:
-                raise FileInputError(path, "does not overlap the search area")
-            transform = ds.window_transform(win)
-        data = ds.read(window=win)
-        valid = _valid_mask(ds, win)
+        data, valid, transform, gcps = _read_window(ds, path, crs, transform, gcps, spec, window)
         colormap = _colormap(ds)
         footprint = _footprint(ds, crs, transform, gcps, data.shape[1:], local_crs)
         pixel_size_m = math.sqrt(footprint.area / (data.shape[1] * data.shape[2])) if footprint.area > 0 else 1.0
@@ -125,6 +117,62 @@ def read_raster_chart(path: str, spec: GridSpec, window: BBox, options: RasterOp
         covered=covered,
         description=description,
     )
+
+
+def _read_window(
+    ds: rasterio.DatasetReader,
+    path: str,
+    crs: CRS,
+    transform: Affine | None,
+    gcps: tuple[object, ...] | None,
+    spec: GridSpec,
+    window: BBox,
+) -> tuple[npt.NDArray[np.generic], npt.NDArray[np.bool_], Affine | None, tuple[object, ...] | None]:
+    """The bands and the valid mask over the grid's window, decimated to what the grid needs; the georeferencing to match.
+
+    A chart's pixels far finer than the grid's cells are read one in
+    ``step`` (nearest: palette indices stay exact), so that each cell still
+    averages at least :data:`MIN_PIXELS_PER_CELL` pixels a side: a full
+    NOAA sheet at 0.7 m a pixel is read at about 2 m for 10 m cells.
+    """
+    local_crs = spec.crs
+    win: Window | None = None
+    if transform is not None:
+        src_bounds = to_crs(box(*window), local_crs, crs).bounds
+        win = from_bounds(*src_bounds, transform=transform).round_offsets().round_lengths()
+        win = win.intersection(Window(0, 0, ds.width, ds.height)) if _overlaps(win, ds) else None
+        if win is None:
+            raise FileInputError(path, "does not overlap the search area")
+        transform = ds.window_transform(win)
+    elif gcps:
+        # A sheet georeferenced by GCPs only is read over the grid's window
+        # too (a full NOAA sheet is 215 Mpx); its GCPs move with the window.
+        win = _gcp_window(ds, gcps, crs, window, local_crs)
+        gcps = _shifted(gcps, win)
+    w, h = (int(win.width), int(win.height)) if win is not None else (ds.width, ds.height)
+    shape = (h, w)
+    px = math.sqrt(max(_footprint(ds, crs, transform, gcps, shape, local_crs).area, 1e-9) / (w * h))
+    step = max(1, int(spec.resolution / (MIN_PIXELS_PER_CELL * px)))
+    if step == 1:
+        return ds.read(window=win), _valid_mask(ds, win), transform, gcps
+    out = (max(1, h // step), max(1, w // step))
+    data = ds.read(window=win, out_shape=(ds.count, *out), resampling=rasterio.enums.Resampling.nearest)
+    valid = np.asarray(ds.dataset_mask(window=win, out_shape=out, resampling=rasterio.enums.Resampling.nearest) > 0)
+    sx, sy = w / out[1], h / out[0]
+    if transform is not None:
+        transform = transform * Affine.scale(sx, sy)
+    if gcps:
+        gcps = tuple(_scaled(g, sx, sy) for g in gcps)
+    return data, valid, transform, gcps
+
+
+def _scaled(g: object, sx: float, sy: float) -> GroundControlPoint:
+    assert isinstance(g, GroundControlPoint)
+    return GroundControlPoint(row=g.row / sy, col=g.col / sx, x=g.x, y=g.y, z=g.z, id=g.id, info=g.info)
+
+
+#: Chart pixels a grid cell averages, at least, along each side, when a chart is decimated.
+MIN_PIXELS_PER_CELL = 3
 
 
 def warp_to_grid(
@@ -174,6 +222,37 @@ def parse_cutline(text: str) -> Polygon | None:
         if poly.geom_type != "Polygon":
             return None
     return poly if poly.area > 0 else None
+
+
+#: Pixels read beyond the grid's window on a GCP-only chart: room for the
+#: error of the affine fit used to find the window, and for the ink rule,
+#: which gives text and soundings the class of the nearest fill.
+GCP_WINDOW_PAD_PX = 512
+
+
+def _gcp_window(
+    ds: rasterio.DatasetReader, gcps: tuple[object, ...], crs: CRS, window: BBox, local_crs: CRS
+) -> Window:
+    """The pixel window of a GCP-georeferenced raster that covers the grid's ``window`` (local CRS), padded."""
+    inv = ~from_gcps(list(gcps))
+    x, y = np.asarray(to_crs(box(*window), local_crs, crs).exterior.coords).T
+    cols, rows = inv.a * x + inv.b * y + inv.c, inv.d * x + inv.e * y + inv.f
+    c0 = max(0, int(math.floor(np.min(cols))) - GCP_WINDOW_PAD_PX)
+    r0 = max(0, int(math.floor(np.min(rows))) - GCP_WINDOW_PAD_PX)
+    c1 = min(ds.width, int(math.ceil(np.max(cols))) + GCP_WINDOW_PAD_PX)
+    r1 = min(ds.height, int(math.ceil(np.max(rows))) + GCP_WINDOW_PAD_PX)
+    if c1 <= c0 or r1 <= r0:
+        raise FileInputError(ds.name, "does not overlap the search area")
+    return Window(c0, r0, c1 - c0, r1 - r0)
+
+
+def _shifted(gcps: tuple[object, ...], win: Window) -> tuple[object, ...]:
+    """The GCPs in the pixel frame of ``win`` (a polynomial fit moves with them exactly)."""
+    out = []
+    for g in gcps:
+        assert isinstance(g, GroundControlPoint)
+        out.append(GroundControlPoint(row=g.row - win.row_off, col=g.col - win.col_off, x=g.x, y=g.y, z=g.z, id=g.id, info=g.info))
+    return tuple(out)
 
 
 def _overlaps(win: Window, ds: rasterio.DatasetReader) -> bool:
