@@ -49,9 +49,9 @@ def route_utm(out: Path) -> LineString:
 
 
 def utm_shape(geometry: dict):  # type: ignore[no-untyped-def,type-arg]
-    from shapely.ops import transform
+    import shapely
 
-    return transform(lambda x, y: TO_UTM.transform(x, y), shape(geometry))
+    return shapely.transform(shape(geometry), lambda x, y: TO_UTM.transform(x, y), interleaved=False)
 
 
 @pytest.mark.parametrize(
