@@ -209,3 +209,10 @@ def test_kml_loads_in_gdal(out: Path, route: np.ndarray) -> None:
     assert {"Route", "Track", "CSP", "END"} <= set(names)
     assert np.allclose(np.asarray(shapes["Route"].coords)[:, :2], route, atol=1e-6)
     assert (shapes["END"].x, shapes["END"].y) == pytest.approx(tuple(route[-1]), abs=1e-6)
+
+
+def test_formats_without_out_are_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert run(*BASE, "--formats", "rtz", "-o", tmp_path / "r.geojson") == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--formats" in err[0] and "--out" in err[0]
+    assert list(tmp_path.iterdir()) == []

@@ -164,6 +164,7 @@ def plan_command(
     files = PlanFiles(
         folder=out, geojson=output, formats=parse_formats(formats, map_too=not no_map),
         exports=ExportOptions(max_mission_items=max_mission_items), area_file=datum_area is not None,
+        formats_given=formats is not None,
     )
     gpx = GpxOptions(max_route_points=max_route_points, time=parse_time(start_time))
     check_percent(min_coverage)

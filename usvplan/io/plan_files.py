@@ -228,6 +228,9 @@ class PlanFiles:
     area_file
         Write the search area as ``area.geojson`` in the folder too (an
         area made from a datum, which no file of the user's holds).
+    formats_given
+        ``--formats`` was given: without a folder it has nothing to choose
+        from, which is refused rather than ignored.
     """
 
     folder: Path | None = None
@@ -235,8 +238,11 @@ class PlanFiles:
     formats: tuple[str, ...] = DEFAULT_FORMATS
     exports: ExportOptions = ExportOptions()
     area_file: bool = False
+    formats_given: bool = False
 
     def __post_init__(self) -> None:
+        if self.folder is None and self.formats_given:
+            raise ParameterError("formats", "chooses what --out writes: give --out DIR too")
         if self.folder is None and self.geojson is None:
             # A pipeline's default: the GeoJSON on stdout, every message on stderr.
             object.__setattr__(self, "geojson", "-")
