@@ -84,6 +84,12 @@ def _trace(pred: npt.NDArray[np.int32], target: int) -> list[int]:
     return out[::-1]
 
 
+#: A coarse way is first searched within this many times the straight distance between its ends ...
+COARSE_SEARCH_STRETCH = 3.0
+#: ... plus this many blocks.
+COARSE_SEARCH_SLACK_BLOCKS = 50
+
+
 @dataclass(frozen=True, eq=False)
 class Coarse:
     """The coarse grid: blocks of ``factor`` cells a side, free when all their cells are.
@@ -269,7 +275,13 @@ class PathFinder:
         if end_a is None or end_b is None:
             return None
         (na, wa), (nb, wb) = end_a, end_b
-        dist, pred = csgraph.dijkstra(co.graph, indices=na, return_predecessors=True)
+        # A search bounded by a few times the straight distance is exact when
+        # it reaches the goal (Dijkstra settles nodes in order of distance),
+        # and far cheaper on a big grid; only a way longer than that needs the whole graph.
+        bound = COARSE_SEARCH_STRETCH * math.dist(co.centre(na), co.centre(nb)) + COARSE_SEARCH_SLACK_BLOCKS * co.factor * co.spec.resolution
+        dist, pred = csgraph.dijkstra(co.graph, indices=na, return_predecessors=True, limit=bound)
+        if not np.isfinite(dist[nb]):
+            dist, pred = csgraph.dijkstra(co.graph, indices=na, return_predecessors=True)
         if not np.isfinite(dist[nb]):
             return None
         middle = np.array([co.centre(n) for n in _trace(pred, nb)])
