@@ -12,6 +12,7 @@ import typer
 from usvplan.cli import options as o
 from usvplan.cli.app import app
 from usvplan.cli.messages import Messages, prepare_builtin
+from usvplan.cli.options import parse_datum
 from usvplan.io.atomic import OutputSet
 from usvplan.io.gridfile import write_grid_png, write_grid_tiff
 from usvplan.io.inputs import load_world
@@ -31,8 +32,11 @@ Charts = Annotated[
     ),
 ]
 Area = Annotated[
-    str, typer.Option("--area", "-a", metavar="AREA", help="Search area polygon file (any GDAL vector format; - for stdin).")
+    str | None, typer.Option("--area", "-a", metavar="AREA", help="Search area polygon file (any GDAL vector format; - for stdin); or give --datum.")
 ]
+DatumOpt = Annotated[str | None, typer.Option("--datum", metavar="LON,LAT", help="The area around a datum instead of --area: a circle of --radius or a square of side --box.")]
+Radius = Annotated[float | None, typer.Option("--radius", metavar="NM", help="With --datum: the circle's radius, nautical miles.")]
+Box = Annotated[float | None, typer.Option("--box", metavar="NM", help="With --datum: the square's side, nautical miles (sides north-south and east-west).")]
 Output = Annotated[
     Path, typer.Option("--output", "-o", metavar="GRID.tif", help="GeoTIFF to write (uint8: 0 obstacle, 1 water, 255 no data).")
 ]
@@ -53,8 +57,11 @@ AsJson = Annotated[bool, typer.Option("--json", help="Print the figures as JSON 
 @o.with_world_options
 def chart_command(
     charts: Charts,
-    area: Area,
     output: Output,
+    area: Area = None,
+    datum: DatumOpt = None,
+    radius: Radius = None,
+    box: Box = None,
     png: Png = None,
     grid: Grid = "water",
     as_json: AsJson = False,
@@ -74,7 +81,7 @@ def chart_command(
     outputs.check(output)
     if png is not None:
         outputs.check(png)
-    request = world.request(area, charts)
+    request = world.request(area or "", charts, datum=parse_datum(area, datum, radius, box, None))
     say = Messages(quiet=quiet, verbose=verbose)
     prepare_builtin(request.charts, say)
     with say.status("reading and rasterising the charts"):

@@ -23,6 +23,7 @@ import typer
 
 from usvplan.datum import Datum
 from usvplan.errors import ParameterError
+from usvplan.geometry import XY
 from usvplan.io import builtin
 from usvplan.io.inputs import WorldRequest
 from usvplan.params import (
@@ -414,3 +415,29 @@ def chart_names(charts: list[Path] | None) -> tuple[str, ...]:
     return tuple(
         f"{builtin.PREFIX}:{builtin.provider_of(n).name}" if builtin.is_builtin(n) else n for n in names
     )
+
+
+def parse_lonlat(text: str, param: str) -> XY:
+    """``"121.55,38.83"`` -> ``(121.55, 38.83)``, checked for range."""
+    parts = [p.strip() for p in text.split(",")]
+    try:
+        lon, lat = (float(parts[0]), float(parts[1])) if len(parts) == 2 else (math.nan, math.nan)
+    except ValueError:
+        lon = lat = math.nan
+    if not (math.isfinite(lon) and math.isfinite(lat) and -180 <= lon <= 180 and -90 <= lat <= 90):
+        raise ParameterError(param, f"must be LON,LAT in degrees (e.g. 121.55,38.83), not {text!r}")
+    return lon, lat
+
+
+def parse_datum(area: str | None, datum: str | None, radius: float | None, box: float | None, angle: float | None) -> Datum | None:
+    """The datum area of ``--datum``/``--radius``/``--box``, or ``None`` for an AREA file (exactly one is needed)."""
+    if datum is None:
+        if radius is not None or box is not None:
+            raise ParameterError("radius_nm" if radius is not None else "box_nm", "needs --datum LON,LAT")
+        if area is None:
+            raise ParameterError("area", "is needed: a search area file (- for stdin), or --datum LON,LAT with --radius or --box")
+        return None
+    if area is not None:
+        raise ParameterError("datum", f"and an AREA file ({area}) are both given; give one of them")
+    lon, lat = parse_lonlat(datum, "datum")
+    return Datum(lon=lon, lat=lat, radius_nm=radius, box_nm=box, angle_deg=0.0 if angle is None else angle)

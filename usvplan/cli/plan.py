@@ -24,8 +24,8 @@ from usvplan.avoid import PLANNERS
 from usvplan.cli import options as o
 from usvplan.cli.app import app, echo_err
 from usvplan.cli.messages import Messages, prepare_builtin
+from usvplan.cli.options import parse_datum, parse_lonlat
 from usvplan.crs import WGS84, grid_bearing_of_true_north, to_crs
-from usvplan.datum import Datum
 from usvplan.errors import (
     EXIT_COVERAGE,
     FileInputError,
@@ -89,18 +89,6 @@ MaxMissionItems = Annotated[int, _opt("--max-mission-items", metavar="N", panel=
 MaxRoutePoints = Annotated[int, _opt("--max-route-points", metavar="N", panel=o.OUTPUT, help="Split the GPX route into chained routes of at most N points (chartplotter limit).")]
 NoMap = Annotated[bool, _opt("--no-map", panel=o.OUTPUT, help="Do not draw map.png.")]
 StartTime = Annotated[str | None, _opt("--time", metavar="ISO", panel=o.OUTPUT, help="Start time for the GPX (ISO 8601); without it no time is written, so output is reproducible.")]
-
-
-def parse_lonlat(text: str, param: str) -> XY:
-    """``"121.55,38.83"`` -> ``(121.55, 38.83)``, checked for range."""
-    parts = [p.strip() for p in text.split(",")]
-    try:
-        lon, lat = (float(parts[0]), float(parts[1])) if len(parts) == 2 else (math.nan, math.nan)
-    except ValueError:
-        lon = lat = math.nan
-    if not (math.isfinite(lon) and math.isfinite(lat) and -180 <= lon <= 180 and -90 <= lat <= 90):
-        raise ParameterError(param, f"must be LON,LAT in degrees (e.g. 121.55,38.83), not {text!r}")
-    return lon, lat
 
 
 def parse_time(text: str | None) -> _dt.datetime | None:
@@ -240,20 +228,6 @@ def _plan(
     for note in loaded.notes:
         say.info(note)
     return loaded, mission, info
-
-
-def parse_datum(area: str | None, datum: str | None, radius: float | None, box: float | None, angle: float | None) -> Datum | None:
-    """The datum area of ``--datum``/``--radius``/``--box``, or ``None`` for an AREA file (exactly one is needed)."""
-    if datum is None:
-        if radius is not None or box is not None:
-            raise ParameterError("radius_nm" if radius is not None else "box_nm", "needs --datum LON,LAT")
-        if area is None:
-            raise ParameterError("area", "is needed: a search area file (- for stdin), or --datum LON,LAT with --radius or --box")
-        return None
-    if area is not None:
-        raise ParameterError("datum", f"and an AREA file ({area}) are both given; give one of them")
-    lon, lat = parse_lonlat(datum, "datum")
-    return Datum(lon=lon, lat=lat, radius_nm=radius, box_nm=box, angle_deg=0.0 if angle is None else angle)
 
 
 def check_percent(value: float | None) -> None:
