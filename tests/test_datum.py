@@ -98,3 +98,13 @@ def test_datum_and_area_file_together_are_refused(capsys: pytest.CaptureFixture[
     assert main(["plan", "area.geojson", "--datum", "121.5,38.8", "--radius", "1", "--chart", os.fspath(CHART)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--datum" in err[0] and "area.geojson" in err[0]
+
+
+def test_chart_from_a_datum_and_without_an_area(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "d.tif"
+    assert main(["chart", os.fspath(CHART), "--datum", "121.55,38.825", "--radius", "1.2", "-o", os.fspath(out), "--json"]) == 0
+    stats = json.loads(capsys.readouterr().out)
+    assert stats["area_m2"] == pytest.approx(math.pi * (1.2 * NM_M) ** 2, rel=0.01)
+    assert main(["chart", os.fspath(CHART), "-o", os.fspath(tmp_path / "e.tif")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--area" in err[0] and "--datum" in err[0]

@@ -13,6 +13,7 @@ from usvplan.cli import options as o
 from usvplan.cli.app import app
 from usvplan.cli.messages import Messages, prepare_builtin
 from usvplan.cli.options import parse_datum
+from usvplan.errors import ParameterError
 from usvplan.io.atomic import OutputSet
 from usvplan.io.gridfile import write_grid_png, write_grid_tiff
 from usvplan.io.inputs import load_world
@@ -81,6 +82,8 @@ def chart_command(
     outputs.check(output)
     if png is not None:
         outputs.check(png)
+    if area is None and datum is None:
+        raise ParameterError("chart_area", "is needed: a search area file (- for stdin), or --datum LON,LAT with --radius or --box")
     request = world.request(area or "", charts, datum=parse_datum(area, datum, radius, box, None))
     say = Messages(quiet=quiet, verbose=verbose)
     prepare_builtin(request.charts, say)

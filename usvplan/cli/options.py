@@ -395,6 +395,7 @@ OPTION_OF = {
     "radius_nm": "--radius",
     "box_nm": "--box",
     "area": "AREA",
+    "chart_area": "--area",
     "planners": "--planners",
     "paper": "--paper",
     "repeats": "--repeats",
