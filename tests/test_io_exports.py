@@ -13,15 +13,11 @@ import pytest
 
 from usvplan.errors import ParameterError
 from usvplan.io import autopilot, kml, nmea, rtz
-from usvplan.io.exports import (
-    KN_TO_MS,
-    M_PER_NM,
-    ExportRoute,
-    chained_parts,
-    write_export_files,
-)
+from usvplan.io.exports import ExportRoute, chained_parts, write_export_files
+from usvplan.units import KNOT_M_S, NM_M
 
-RTZ_XSD = Path("/work/shared/schemas/rtz-1.1.xsd")
+# The workspace's shared schemas, beside the project (skipped where absent).
+RTZ_XSD = Path(__file__).resolve().parent.parent.parent / "shared/schemas/rtz-1.1.xsd"
 RTZ = "{http://www.cirm.org/RTZ/1/1}"
 KML = "{http://www.opengis.net/kml/2.2}"
 
@@ -118,7 +114,7 @@ def test_qgc_plan_holds_every_point_and_the_speed() -> None:
     mission = plan["mission"]
     assert (mission["version"], mission["firmwareType"], mission["vehicleType"]) == (2, 3, 11)
     assert mission["globalPlanAltitudeMode"] == 1
-    speed = 6.5 * KN_TO_MS
+    speed = 6.5 * KNOT_M_S
     assert mission["cruiseSpeed"] == pytest.approx(speed, abs=1e-3)
     assert mission["plannedHomePosition"] == [54.29, 10.49, 0]
     items = mission["items"]
@@ -175,7 +171,7 @@ def test_waypoints_file_loads_in_pymavlink(tmp_path: Path) -> None:
 
 def test_long_route_splits_into_chained_missions(tmp_path: Path) -> None:
     route = _route(2500, max_mission_items=700)
-    written = autopilot.write_missions(tmp_path, route)
+    written = write_export_files(tmp_path, autopilot.mission_files(route))
     names = [Path(p).name for p in written]
     parts = autopilot.mission_parts(route)
     count = len(parts)
@@ -242,12 +238,12 @@ def test_rtz_is_valid_and_holds_every_point() -> None:
     wps = root.findall(f"{RTZ}waypoints/{RTZ}waypoint")
     assert wps[0].find(f"{RTZ}leg") is None  # the first waypoint has no leg before it
     for w in wps:
-        assert float(w.get("radius", "nan")) == pytest.approx(30.0 / M_PER_NM, abs=1e-4)
+        assert float(w.get("radius", "nan")) == pytest.approx(30.0 / NM_M, abs=1e-4)
     for w in wps[1:]:
         leg = w.find(f"{RTZ}leg")
         assert leg is not None and leg.get("geometryType") == "Loxodrome"
-        assert float(leg.get("portsideXTD", "nan")) == pytest.approx(75.0 / M_PER_NM, abs=1e-4)
-        assert float(leg.get("starboardXTD", "nan")) == pytest.approx(75.0 / M_PER_NM, abs=1e-4)
+        assert float(leg.get("portsideXTD", "nan")) == pytest.approx(75.0 / NM_M, abs=1e-4)
+        assert float(leg.get("starboardXTD", "nan")) == pytest.approx(75.0 / NM_M, abs=1e-4)
     speeds = root.findall(f"{RTZ}schedules/{RTZ}schedule/{RTZ}manual/{RTZ}scheduleElement")
     assert [int(s.get("waypointId", "0")) for s in speeds] == ids
     assert all(float(s.get("speed", "nan")) == 6.5 for s in speeds)
@@ -276,10 +272,10 @@ def test_rtz_splits_by_size_into_valid_chained_files() -> None:
 
 def test_rtz_refuses_what_the_schema_cannot_hold() -> None:
     with pytest.raises(ParameterError) as err:
-        rtz.rtz_files(_route(3, turn_radius_m=5.1 * M_PER_NM))
+        rtz.rtz_files(_route(3, turn_radius_m=5.1 * NM_M))
     assert err.value.param == "turn_radius_m"
     with pytest.raises(ParameterError) as err:
-        rtz.rtz_files(_route(3, xtd_m=10 * M_PER_NM))
+        rtz.rtz_files(_route(3, xtd_m=10 * NM_M))
     assert err.value.param == "xtd_m"
     with pytest.raises(ParameterError):
         rtz.rtz_files(_route(50), max_bytes=500)
@@ -303,8 +299,8 @@ def _kml_coords(el: ET.Element | None) -> list[tuple[float, float]]:
 def test_kml_holds_the_route_the_marks_and_the_track(tmp_path: Path) -> None:
     route = _route(30)
     track = _points(50, seed=2)
-    path = tmp_path / "route.kml"
-    kml.write_kml(path, route, track)
+    [written] = write_export_files(tmp_path, [("route.kml", kml.kml_text(route, track))])
+    path = Path(written)
     root = ET.parse(path).getroot()
     marks = {p.findtext(f"{KML}name"): p for p in root.iter(f"{KML}Placemark")}
     assert set(marks) == {"Route", "Track", "CSP", "END"}

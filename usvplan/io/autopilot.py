@@ -63,7 +63,6 @@ or a board with more storage, pass its own limit. Not for navigation.
 from __future__ import annotations
 
 import json
-import os
 from collections.abc import Callable
 from typing import Any
 
@@ -71,7 +70,6 @@ from usvplan.io.exports import (
     ExportRoute,
     chained_parts,
     part_file_names,
-    write_export_files,
 )
 
 MAV_AUTOPILOT_ARDUPILOTMEGA = 3
@@ -245,23 +243,3 @@ def waypoints_files(route: ExportRoute, stem: str = "mission") -> list[tuple[str
 def mission_files(route: ExportRoute, stem: str = "mission") -> list[tuple[str, str]]:
     """Both mission formats: the ``.plan`` files, then the ``.waypoints`` files."""
     return qgc_plan_files(route, stem) + waypoints_files(route, stem)
-
-
-def write_missions(folder: str | os.PathLike[str], route: ExportRoute, stem: str = "mission") -> list[str]:
-    """Write :func:`mission_files` into an existing folder.
-
-    Parameters
-    ----------
-    folder
-        The folder the files go in.
-    route
-        The route.
-    stem
-        File name stem.
-
-    Returns
-    -------
-    list of str
-        The paths written: the ``.plan`` files, then the ``.waypoints`` files.
-    """
-    return write_export_files(folder, mission_files(route, stem))

@@ -29,12 +29,6 @@ from usvplan.errors import ParameterError
 from usvplan.io.gpx import part_names, route_parts
 from usvplan.units import KNOT_M_S, NM_M
 
-#: Metres in one international nautical mile (re-exported for the writers).
-M_PER_NM = NM_M
-
-#: Knots to metres per second.
-KN_TO_MS = KNOT_M_S
-
 #: Default most mission items per autopilot mission, home and the speed item
 #: included: ArduPilot Rover on a 16 KB-storage board holds 655 (see
 #: :mod:`usvplan.io.autopilot`), and this leaves a few spare.
@@ -175,17 +169,17 @@ class ExportRoute:
     @property
     def speed_ms(self) -> float:
         """The planned speed in metres per second."""
-        return self.speed_kn * KN_TO_MS
+        return self.speed_kn * KNOT_M_S
 
     @property
     def turn_radius_nm(self) -> float:
         """The turn radius in nautical miles."""
-        return self.turn_radius_m / M_PER_NM
+        return self.turn_radius_m / NM_M
 
     @property
     def xtd_nm(self) -> float:
         """The cross-track limit each side in nautical miles."""
-        return self.xtd_m / M_PER_NM
+        return self.xtd_m / NM_M
 
     def guid(self, *role: str | int) -> str:
         """A deterministic GUID for one element: ``uuid5`` of the seed's namespace and ``role`` joined by "/"."""

@@ -49,6 +49,7 @@ import numpy as np
 from pyproj import Geod
 
 from usvplan.errors import ParameterError
+from usvplan.units import knots_to_m_s
 
 GPX_NS = "http://www.topografix.com/GPX/1/1"
 OPENCPN_NS = "http://www.opencpn.org"
@@ -58,8 +59,6 @@ GPX_SCHEMA_LOCATION = f"{GPX_NS} {GPX_NS}/gpx.xsd"
 #: Longest route name, in characters: what Garmin plotters show in full.
 MAX_ROUTE_NAME = 15
 
-#: Knots to metres per second.
-_KN_TO_MS = 1852.0 / 3600.0
 
 #: Root of every GUID usvplan writes; ``guid_seed`` makes a namespace below it.
 _GUID_ROOT = uuid.uuid5(uuid.NAMESPACE_URL, "usvplan:gpx")
@@ -216,7 +215,7 @@ def _track_times(
         distance_m = np.concatenate([[0.0], np.cumsum(legs_m)])
     else:
         distance_m = np.zeros(len(track))
-    elapsed_s = distance_m / (speed_kn * _KN_TO_MS)
+    elapsed_s = distance_m / knots_to_m_s(speed_kn)
     return [start + _dt.timedelta(seconds=round(float(s))) for s in elapsed_s]
 
 

@@ -20,15 +20,14 @@ class-wide state. Same inputs, same bytes. Not for navigation.
 
 from __future__ import annotations
 
-import os
 import re
 import threading
 from collections.abc import Sequence
-from typing import Any, TextIO
+from typing import Any
 
 import simplekml
 
-from usvplan.io.exports import ExportRoute, checked_point, write_text
+from usvplan.io.exports import ExportRoute, checked_point
 
 #: Colours, KML's ``aabbggrr``.
 ROUTE_COLOUR = "ff00a5ff"
@@ -114,10 +113,3 @@ def kml_text(route: ExportRoute, track: Sequence[tuple[float, float]] = ()) -> s
         _mark(kml, "END", route.points[-1], END_ICON, "End of the route")
         text = kml.kml(format=True)
     return _renumber_ids(str(text))
-
-
-def write_kml(
-    path_or_stream: str | os.PathLike[str] | TextIO, route: ExportRoute, track: Sequence[tuple[float, float]] = ()
-) -> None:
-    """Write :func:`kml_text` to a path (UTF-8) or an open text stream."""
-    write_text(path_or_stream, kml_text(route, track))

@@ -23,13 +23,11 @@ chained end to start, ``"NAME 1/3"`` ... Not for navigation.
 
 from __future__ import annotations
 
-import os
 import re
 from functools import reduce
-from typing import TextIO
 
 from usvplan.errors import ParameterError
-from usvplan.io.exports import ExportRoute, chained_parts, part_route_names, write_text
+from usvplan.io.exports import ExportRoute, chained_parts, part_route_names
 
 TALKER = "GP"
 
@@ -165,14 +163,3 @@ def nmea_sentences(route: ExportRoute, max_route_points: int | None = None) -> l
 def nmea_text(route: ExportRoute, max_route_points: int | None = None) -> str:
     """:func:`nmea_sentences` joined: one sentence a line, CR LF line ends."""
     return "".join(nmea_sentences(route, max_route_points))
-
-
-def write_nmea(
-    path_or_stream: str | os.PathLike[str] | TextIO, route: ExportRoute, max_route_points: int | None = None
-) -> None:
-    """Write :func:`nmea_text` to a path (bytes, so CR LF stays CR LF) or an open text stream.
-
-    A text stream opened with universal newlines may translate the line
-    ends; open it with ``newline=""``.
-    """
-    write_text(path_or_stream, nmea_text(route, max_route_points))

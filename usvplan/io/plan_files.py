@@ -31,7 +31,7 @@ from usvplan import __version__
 from usvplan.crs import WGS84, crs_label, to_crs, transformer
 from usvplan.errors import ParameterError
 from usvplan.io.atomic import OutputSet
-from usvplan.io.exports import ExportRoute
+from usvplan.io.exports import ExportRoute, write_text
 from usvplan.io.geojson import STYLE, dumps, feature_collection
 from usvplan.io.gpx import GpxPlan, GpxWaypoint, write_gpx
 from usvplan.io.plan_exports import (
@@ -294,8 +294,7 @@ def _write_exports(outputs: OutputSet, files: PlanFiles, mission: Mission, info:
     track = [(float(p[0]), float(p[1])) for p in _lonlat(mission.track, info.crs)]
     texts = export_texts(files.formats, route, track)
     for name, text in texts:
-        with open(outputs.stage(files.folder / name), "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
+        write_text(outputs.stage(files.folder / name), text)
     written = {name for name, _ in texts}
     for fmt in SPLIT_FILES:
         if fmt in files.formats:

@@ -35,20 +35,18 @@ k+1 begins with the last point of part k. Not for navigation.
 from __future__ import annotations
 
 import math
-import os
 import xml.etree.ElementTree as ET
 
 from usvplan.errors import ParameterError
 from usvplan.io.exports import (
-    M_PER_NM,
     ExportRoute,
     chained_parts,
     fixed,
     part_file_names,
     part_route_names,
-    write_export_files,
 )
 from usvplan.io.gpx import XML_ILLEGAL, ascii_name
+from usvplan.units import NM_M
 
 RTZ_NS = "http://www.cirm.org/RTZ/1/1"
 
@@ -76,12 +74,12 @@ def _check_limits(route: ExportRoute) -> None:
         raise ParameterError(
             "turn_radius_m",
             f"is {route.turn_radius_m:g} m, over the {MAX_RADIUS_NM:g} NM "
-            f"({MAX_RADIUS_NM * M_PER_NM:g} m) RTZ allows for a turn radius",
+            f"({MAX_RADIUS_NM * NM_M:g} m) RTZ allows for a turn radius",
         )
     if round(route.xtd_nm, _NM_DECIMALS) >= XTD_LIMIT_NM:
         raise ParameterError(
             "xtd_m",
-            f"is {route.xtd_m:g} m, not under the {XTD_LIMIT_NM:g} NM ({XTD_LIMIT_NM * M_PER_NM:g} m) "
+            f"is {route.xtd_m:g} m, not under the {XTD_LIMIT_NM:g} NM ({XTD_LIMIT_NM * NM_M:g} m) "
             "RTZ allows for a cross-track distance",
         )
 
@@ -207,16 +205,3 @@ def rtz_files(route: ExportRoute, max_bytes: int = DEFAULT_MAX_BYTES, stem: str 
         if per_part == 2:
             raise ParameterError("max_bytes", f"is {max_bytes}, too small for an RTZ file of two waypoints")
         per_part = max(2, math.floor(per_part * 0.95))
-
-
-def write_rtz(
-    folder: str | os.PathLike[str], route: ExportRoute, max_bytes: int = DEFAULT_MAX_BYTES, stem: str = "route"
-) -> list[str]:
-    """Write :func:`rtz_files` into an existing folder.
-
-    Returns
-    -------
-    list of str
-        The paths written, in order.
-    """
-    return write_export_files(folder, rtz_files(route, max_bytes, stem))
