@@ -283,16 +283,7 @@ def draw_map(mission: Mission, title: str) -> MapDrawing:
     fig = Figure(figsize=layout.figsize, dpi=DPI)
     FigureCanvasAgg(fig)
     ax = fig.add_axes(layout.axes)
-    ax.imshow(
-        classes,
-        extent=(west, east, south, north),
-        origin="upper",
-        cmap=ListedColormap(_COLOURS),
-        vmin=0,
-        vmax=len(_COLOURS) - 1,
-        interpolation="nearest",
-        zorder=_Z_CHART,
-    )
+    _draw_chart(ax, classes, spec.bounds)
     ax.set_xlim(west, east)
     ax.set_ylim(south, north)
     ax.set_aspect("equal")
@@ -308,6 +299,13 @@ def draw_map(mission: Mission, title: str) -> MapDrawing:
     fig.legend(handles=handles, loc=layout.legend_loc, bbox_to_anchor=layout.legend_anchor, ncol=layout.ncol,
                fontsize=_FONT, frameon=False, handlelength=2.4, columnspacing=1.2, borderaxespad=0.2)
     return MapDrawing(fig, ax, layout, tuple(labels), graticule, plan.lane_labels, plan.circled)
+
+
+def _draw_chart(ax: Axes, classes: npt.NDArray[np.uint8], bounds: tuple[float, float, float, float]) -> None:
+    """The map's classes as an image under everything else, local metres."""
+    west, south, east, north = bounds
+    ax.imshow(classes, extent=(west, east, south, north), origin="upper", cmap=ListedColormap(_COLOURS),
+              vmin=0, vmax=len(_COLOURS) - 1, interpolation="nearest", zorder=_Z_CHART)
 
 
 def _classes(m: Mission) -> npt.NDArray[np.uint8]:
@@ -612,8 +610,7 @@ def draw_panel(ax: Axes, mission: Mission, title: str) -> None:
     fig = ax.get_figure(root=True)
     assert isinstance(fig, Figure)
     width_in = ax.get_position().width * fig.get_figwidth()
-    ax.imshow(_classes(m), extent=(west, east, south, north), origin="upper", cmap=ListedColormap(_COLOURS),
-              vmin=0, vmax=len(_COLOURS) - 1, interpolation="nearest", zorder=_Z_CHART)
+    _draw_chart(ax, _classes(m), m.world.spec.bounds)
     plan = _Plan(m, width_in * DPI / (east - west))
     plan.draw(ax, (east - west) / (width_in * 72.0))
     ax.set_xlim(west, east)

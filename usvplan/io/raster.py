@@ -148,7 +148,7 @@ def _read_window(
         # A sheet georeferenced by GCPs only is read over the grid's window
         # too (a full NOAA sheet is 215 Mpx); its GCPs move with the window.
         win = _gcp_window(ds, gcps, crs, window, local_crs)
-        gcps = _shifted(gcps, win)
+        gcps = _moved(gcps, win.col_off, win.row_off)
     w, h = (int(win.width), int(win.height)) if win is not None else (ds.width, ds.height)
     shape = (h, w)
     px = math.sqrt(max(_footprint(ds, crs, transform, gcps, shape, local_crs).area, 1e-9) / (w * h))
@@ -162,13 +162,8 @@ def _read_window(
     if transform is not None:
         transform = transform * Affine.scale(sx, sy)
     if gcps:
-        gcps = tuple(_scaled(g, sx, sy) for g in gcps)
+        gcps = _moved(gcps, 0.0, 0.0, sx, sy)
     return data, valid, transform, gcps
-
-
-def _scaled(g: object, sx: float, sy: float) -> GroundControlPoint:
-    assert isinstance(g, GroundControlPoint)
-    return GroundControlPoint(row=g.row / sy, col=g.col / sx, x=g.x, y=g.y, z=g.z, id=g.id, info=g.info)
 
 
 #: Chart pixels a grid cell averages, at least, along each side, when a chart is decimated.
@@ -246,12 +241,15 @@ def _gcp_window(
     return Window(c0, r0, c1 - c0, r1 - r0)
 
 
-def _shifted(gcps: tuple[object, ...], win: Window) -> tuple[object, ...]:
-    """The GCPs in the pixel frame of ``win`` (a polynomial fit moves with them exactly)."""
+def _moved(gcps: tuple[object, ...], col_off: float, row_off: float, sx: float = 1.0, sy: float = 1.0) -> tuple[object, ...]:
+    """The GCPs in the pixel frame of a window at ``(col_off, row_off)`` read ``sx`` x ``sy`` pixels to one.
+
+    A polynomial fit of the GCPs moves with them exactly, so the warp is unchanged.
+    """
     out = []
     for g in gcps:
         assert isinstance(g, GroundControlPoint)
-        out.append(GroundControlPoint(row=g.row - win.row_off, col=g.col - win.col_off, x=g.x, y=g.y, z=g.z, id=g.id, info=g.info))
+        out.append(GroundControlPoint(row=(g.row - row_off) / sy, col=(g.col - col_off) / sx, x=g.x, y=g.y, z=g.z, id=g.id, info=g.info))
     return tuple(out)
 
 
