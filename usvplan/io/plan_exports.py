@@ -52,6 +52,9 @@ SINGLE_FILES = {
 #: Formats a long route splits into numbered files: (stem, suffix).
 SPLIT_FILES = {"plan": ("mission", ".plan"), "waypoints": ("mission", ".waypoints"), "rtz": ("route", ".rtz")}
 
+#: The formats :func:`export_texts` writes (the rest are the plan's own files).
+EXPORTED = ("plan", "waypoints", "rtz", "kml", "nmea")
+
 
 def parse_formats(text: str | None, map_too: bool = True) -> tuple[str, ...]:
     """``--formats`` (comma-separated names) as a tuple in :data:`FORMATS` order.
@@ -117,7 +120,7 @@ def export_texts(formats: Sequence[str], route: ExportRoute, track: Sequence[tup
     if "rtz" in formats:
         out += rtz_files(route)
     if "kml" in formats:
-        out.append(("route.kml", kml_text(route, track)))
+        out.append((SINGLE_FILES["kml"][0], kml_text(route, track)))
     if "nmea" in formats:
-        out.append(("route.nmea", nmea_text(route)))
+        out.append((SINGLE_FILES["nmea"][0], nmea_text(route)))
     return out

@@ -36,6 +36,7 @@ from usvplan.io.geojson import STYLE, dumps, feature_collection
 from usvplan.io.gpx import GpxPlan, GpxWaypoint, write_gpx
 from usvplan.io.plan_exports import (
     DEFAULT_FORMATS,
+    EXPORTED,
     SINGLE_FILES,
     SPLIT_FILES,
     ExportOptions,
@@ -288,7 +289,7 @@ def export_route(mission: Mission, info: RunInfo, options: ExportOptions) -> Exp
 
 def _write_exports(outputs: OutputSet, files: PlanFiles, mission: Mission, info: RunInfo) -> list[str]:
     """Stage the export files (missions, RTZ, KML, NMEA); remove stale parts of split formats. Return their names."""
-    if files.folder is None or not any(f in files.formats for f in (*SPLIT_FILES, "kml", "nmea")):
+    if files.folder is None or not any(f in files.formats for f in EXPORTED):
         return []
     route = export_route(mission, info, files.exports)
     track = [(float(p[0]), float(p[1])) for p in _lonlat(mission.track, info.crs)]
