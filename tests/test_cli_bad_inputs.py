@@ -117,6 +117,17 @@ CASES: dict[str, Case] = {
     "datum-off-the-globe": (lambda t: ["--datum", "200,38", "--radius", "1", "--chart", str(CHART)], "must be LON,LAT", _named("--datum")),
     "radius-without-datum": (_plan(AREA, CHART, "--radius", "1"), "needs --datum", _named("--radius")),
     "radius=1000": (lambda t: ["--datum", "121.55,38.83", "--radius", "1000", "--chart", str(CHART)], "at most 100 NM", _named("--radius")),
+    # Fleets and parallel planning.
+    "vehicles=0": (_plan(AREA, CHART, "--vehicles", "0"), "1 or more", _named("--vehicles")),
+    "vehicles=65": (_plan(AREA, CHART, "--vehicles", "65"), "from 1 to 64", _named("--vehicles")),
+    "vehicle-not-name-speed": (_plan(AREA, CHART, "--vehicle", "alpha"), "NAME:SPEED_KN", _named("--vehicle")),
+    "vehicle-speed-not-a-number": (_plan(AREA, CHART, "--vehicle", "alpha:fast"), "must be numbers", _named("--vehicle")),
+    "vehicle-speed=0": (_plan(AREA, CHART, "--vehicle", "alpha:0"), "greater than 0", _named("--vehicle")),
+    "vehicle-name-a-path": (_plan(AREA, CHART, "--vehicle", "../alpha:6"), "letters, digits", _named("--vehicle")),
+    "vehicle-names-twice": (_plan(AREA, CHART, "--vehicle", "alpha:6", "--vehicle", "alpha:5"), "must differ", _named("--vehicle")),
+    "vehicles-and-vehicle": (_plan(AREA, CHART, "--vehicles", "3", "--vehicle", "alpha:6"), "the vehicles named", _named("--vehicles")),
+    "vehicles-with-o": (_plan(AREA, CHART, "--vehicles", "2", "-o", "fleet.geojson"), "fleet.geojson in --out", _named("-o")),
+    "jobs=-1": (_plan(AREA, CHART, "--jobs", "-1"), "from 1 to 256", _named("--jobs")),
 }
 
 #: Numbers: what each value gives for each option (None: a valid value, not a case).
@@ -130,6 +141,7 @@ NUMBERS = {
     "--sweep-width": {"0": "greater than 0", "nan": "finite", "1e12": "at most"},
     "--turn-radius": {"-1": "greater than 0", "1e12": "at most"},
     "--hazard-radius": {"0": "greater than 0", "1e12": "at most"},
+    "--tile-km": {"0": "greater than 0", "nan": "finite", "1e12": "at most 1,000 km"},
 }
 for option, values in NUMBERS.items():
     for value, text in values.items():

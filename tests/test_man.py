@@ -26,7 +26,7 @@ def _options(command: str, capsys) -> set[str]:  # type: ignore[no-untyped-def]
     return set(re.findall(r"(?<![\w-])(--[a-z][a-z0-9-]*)", capsys.readouterr().out))
 
 
-@pytest.mark.parametrize("command", ["chart", "plan", "compare"])
+@pytest.mark.parametrize("command", ["chart", "plan", "compare", "batch"])
 def test_every_option_is_in_the_man_page(command: str, capsys) -> None:  # type: ignore[no-untyped-def]
     text = MAN.read_text().replace("\\-", "-")
     opts = _options(command, capsys)

@@ -25,7 +25,7 @@ import traceback
 import warnings
 from collections.abc import Sequence
 
-from usvplan.cli import chart, compare, plan  # noqa: F401  (each module registers its command)
+from usvplan.cli import batch, chart, compare, plan  # noqa: F401  (each module registers its command)
 from usvplan.cli.app import app, echo_err
 from usvplan.cli.options import option_name
 from usvplan.errors import (

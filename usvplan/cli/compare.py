@@ -22,7 +22,6 @@ from usvplan.cli.plan import (
     TurnRate,
     Unknown,
     mission_params,
-    placed,
 )
 from usvplan.compare import DEFAULT_PLANNERS, PlannerRun, compare, compare_line, row_of
 from usvplan.errors import ParameterError
@@ -35,6 +34,7 @@ from usvplan.io.compare_files import (
     write_routes_png,
 )
 from usvplan.io.inputs import load_world
+from usvplan.io.tasks import placed
 from usvplan.io.vector import read_obstacle_polygons
 
 Area = Annotated[str | None, typer.Argument(metavar="[AREA]", help="Search area polygon file (any GDAL vector format; - for stdin); not with --paper.", show_default=False)]

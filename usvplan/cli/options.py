@@ -400,6 +400,11 @@ OPTION_OF = {
     "paper": "--paper",
     "repeats": "--repeats",
     "max_mission_items": "--max-mission-items",
+    "vehicles": "--vehicles",
+    "vehicle": "--vehicle",
+    "jobs": "--jobs",
+    "scheduler": "--scheduler",
+    "tile_km": "--tile-km",
 }
 
 

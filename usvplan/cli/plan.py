@@ -11,33 +11,38 @@ import dataclasses
 import datetime as _dt
 import math
 import time
-import warnings
-from collections.abc import Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated
 
 import typer
-from shapely.geometry import Point
 
 from usvplan.avoid import PLANNERS
 from usvplan.cli import options as o
 from usvplan.cli.app import app, echo_err
+from usvplan.cli.fleet import (
+    FleetOutput,
+    TiledOutput,
+    TileJob,
+    check_jobs,
+    fleet_of,
+    run_fleet,
+    run_tiled,
+)
 from usvplan.cli.messages import Messages, prepare_builtin
 from usvplan.cli.options import parse_datum, parse_lonlat
-from usvplan.crs import WGS84, grid_bearing_of_true_north, to_crs
 from usvplan.errors import (
     EXIT_COVERAGE,
-    FileInputError,
+    GridTooLargeError,
     ParameterError,
     StdoutClosed,
-    UnknownCoversAreaError,
-    UsvplanWarning,
 )
+from usvplan.fleet import FleetVehicle
 from usvplan.geometry import XY
 from usvplan.io.atomic import OutputSet
 from usvplan.io.exports import DEFAULT_MAX_MISSION_ITEMS
-from usvplan.io.inputs import LoadedWorld, WorldRequest, load_world
+from usvplan.io.fleet_plan import FleetJob
+from usvplan.io.inputs import LoadedWorld, WorldRequest
 from usvplan.io.plan_exports import (
     DEFAULT_FORMATS,
     FORMATS,
@@ -45,11 +50,10 @@ from usvplan.io.plan_exports import (
     parse_formats,
 )
 from usvplan.io.plan_files import GpxOptions, PlanFiles, write_plan
-from usvplan.io.vector import read_obstacle_polygons
+from usvplan.io.tasks import PlanTask, plan_one
 from usvplan.mission import Mission, MissionParams
 from usvplan.params import Vehicle
-from usvplan.pipeline import plan_mission
-from usvplan.report import Report, RunInfo, mission_warnings
+from usvplan.report import Report, RunInfo
 from usvplan.sensor import SensorParams
 from usvplan.sweep import SweepParams, default_spacing
 from usvplan.units import m_to_nm
@@ -88,6 +92,13 @@ Formats = Annotated[str | None, _opt("--formats", metavar="LIST", panel=o.OUTPUT
 MaxMissionItems = Annotated[int, _opt("--max-mission-items", metavar="N", panel=o.OUTPUT, help="Split autopilot missions (plan, waypoints) into chained missions of at most N items, home and speed item included (ArduPilot Rover on 16 KB storage: 655).")]
 MaxRoutePoints = Annotated[int, _opt("--max-route-points", metavar="N", panel=o.OUTPUT, help="Split the GPX route into chained routes of at most N points (chartplotter limit).")]
 NoMap = Annotated[bool, _opt("--no-map", panel=o.OUTPUT, help="Do not draw map.png.")]
+FLEET = "Fleet and parallel options"
+Vehicles = Annotated[int, _opt("--vehicles", metavar="N", panel=FLEET, help="Share the area between N like vehicles (--speed, --sensor-range): sub-areas of equal search time, each planned on its own, files in DIR/usv1 ... DIR/usvN and the fleet's report, GeoJSON and map in DIR.")]
+VehicleSpec = Annotated[list[str] | None, _opt("--vehicle", metavar="NAME:KN[:M]", panel=FLEET, help="A vehicle of a mixed fleet: its name, speed in knots and, optionally, sensor range in metres; repeat for each.")]
+Jobs = Annotated[int, _opt("--jobs", "-j", metavar="N", panel=FLEET, help="Plan a fleet's sub-areas (or an area's tiles) in N worker processes (0: one per core).")]
+Scheduler = Annotated[str | None, _opt("--scheduler", metavar="ADDRESS|local", panel=FLEET, help="Plan a fleet's sub-areas (or an area's tiles) on a Dask cluster: a scheduler's address (tcp://host:8786), or local for a LocalCluster of --jobs workers (needs usvplan[dask]).")]
+NoRebalance = Annotated[bool, _opt("--no-rebalance", panel=FLEET, help="Keep the first split even when the vehicles' times differ by more than 10 %.")]
+TileKm = Annotated[float | None, _opt("--tile-km", metavar="KM", panel=FLEET, help="Plan the area in tiles of about KM x KM, in parallel (--jobs, --scheduler), joined into one route; an area over --max-cells is tiled without it.")]
 StartTime = Annotated[str | None, _opt("--time", metavar="ISO", panel=o.OUTPUT, help="Start time for the GPX (ISO 8601); without it no time is written, so output is reproducible.")]
 
 
@@ -132,6 +143,12 @@ def plan_command(
     max_mission_items: MaxMissionItems = DEFAULT_MAX_MISSION_ITEMS,
     no_map: NoMap = False,
     start_time: StartTime = None,
+    vehicles: Vehicles = 1,
+    vehicle: VehicleSpec = None,
+    jobs: Jobs = 1,
+    scheduler: Scheduler = None,
+    no_rebalance: NoRebalance = False,
+    tile_km: TileKm = None,
     overwrite: o.Overwrite = False,
     quiet: o.Quiet = False,
     verbose: o.Verbose = False,
@@ -157,22 +174,69 @@ def plan_command(
     gpx = GpxOptions(max_route_points=max_route_points, time=parse_time(start_time))
     check_percent(min_coverage)
     start_lonlat = parse_lonlat(start, "start") if start is not None else None
+    if (fleet := fleet_of(vehicles, vehicle or [], speed)) is not None:
+        job = dataclasses.replace(_fleet_job(fleet, world, params, spacing, lambda w: w.request(area or "", chart, datum=datum_area)),
+                                  unknown=unknown, start_lonlat=start_lonlat, jobs=check_jobs(jobs), scheduler=scheduler,
+                                  rebalance=not no_rebalance)
+        return run_fleet(job, _fleet_output(out, output, files, gpx, overwrite), say)
     request = world.request(area or "", chart, datum=datum_area)
     outputs = OutputSet(overwrite=overwrite, create_dirs=True)
     targets = files.targets(outputs)
-    loaded, mission, info = _plan(request, params, unknown, start_lonlat, say)
+    tiles = TileJob(request, params, unknown, start_lonlat, check_jobs(jobs), scheduler, tile_km)
+    if (done := _plan(request, params, unknown, start_lonlat, say, tiles, files, gpx, outputs)) is None:
+        return
+    loaded, mission, info = done
     try:
         report = write_plan(outputs, targets, files, mission, info, gpx, runtime_s=time.perf_counter() - t0)
     except BrokenPipeError:
         # Click would turn this into a silent exit 1, a planning failure.
         raise StdoutClosed() from None
     _summary(mission, targets, report, files.folder, say)
-    if min_coverage is not None and mission.coverage.percent < min_coverage:
-        echo_err(
-            f"usvplan: coverage {mission.coverage.percent:.2f} % is below --min-coverage {min_coverage:g} % "
-            "(the files are written)"
-        )
+    _check_min_coverage(mission.coverage.percent, min_coverage)
+
+
+def _check_min_coverage(percent: float, min_coverage: float | None) -> None:
+    """Exit 3 when the plan covers less than ``--min-coverage`` (its files are written)."""
+    if min_coverage is not None and percent < min_coverage:
+        echo_err(f"usvplan: coverage {percent:.2f} % is below --min-coverage {min_coverage:g} % (the files are written)")
         raise typer.Exit(EXIT_COVERAGE)
+
+
+def _fleet_job(
+    fleet: tuple[FleetVehicle, ...], world: o.WorldOptions, params: MissionParams, spacing: float | None,
+    request: Callable[[o.WorldOptions], WorldRequest],
+) -> FleetJob:
+    """Each vehicle's world (its margin follows its sensor) and parameters (its speed, sensor and spacing)."""
+    worlds = [dataclasses.replace(world, sensor_range=v.sensor_range_m or world.sensor_range) for v in fleet]
+    return FleetJob(
+        vehicles=fleet,
+        requests=tuple(request(w) for w in worlds),
+        params=tuple(
+            dataclasses.replace(params, sensor=SensorParams(range_m=w.sensor_range),
+                                vehicle=dataclasses.replace(params.vehicle, speed_kn=v.speed_kn),
+                                sweep=_vehicle_sweep(params, spacing, v.sensor_range_m))
+            for v, w in zip(fleet, worlds)
+        ),
+    )
+
+
+def _vehicle_sweep(params: MissionParams, spacing: float | None, sensor_m: float | None) -> SweepParams:
+    """A vehicle's sweep: the plan's, its spacing following its own sensor unless --spacing is given."""
+    if spacing is not None or sensor_m is None:
+        return params.sweep
+    return dataclasses.replace(params.sweep, spacing_m=default_spacing(sensor_m))
+
+
+def _fleet_output(out: Path | None, output: str | None, files: PlanFiles, gpx: GpxOptions, overwrite: bool) -> FleetOutput:
+    """Where a fleet's files go: a folder is needed, one per vehicle in it."""
+    if out is None:
+        raise ParameterError("vehicles", "writes a folder per vehicle and the fleet's files: give --out DIR")
+    if output is not None:
+        raise ParameterError("output", "writes one plan's GeoJSON; a fleet's is fleet.geojson in --out DIR")
+    return FleetOutput(
+        folder=out, formats=files.formats, gpx=gpx, overwrite=overwrite,
+        files=lambda folder: dataclasses.replace(files, folder=folder, geojson=None),
+    )
 
 
 def mission_params(
@@ -200,74 +264,46 @@ def mission_params(
 
 
 def _plan(
-    request: WorldRequest, params: MissionParams, unknown: Path | None, start_lonlat: XY | None, say: Messages
-) -> tuple[LoadedWorld, Mission, RunInfo]:
-    """Load the world and plan the mission; print the warnings raised on the way."""
+    request: WorldRequest, params: MissionParams, unknown: Path | None, start_lonlat: XY | None, say: Messages,
+    tiles: TileJob | None = None, files: PlanFiles | None = None, gpx: GpxOptions | None = None, outputs: OutputSet | None = None,
+) -> tuple[LoadedWorld, Mission, RunInfo] | None:
+    """Load the world and plan the mission; print the warnings raised on the way.
+
+    With ``tiles``, an area over the cell budget (or any, with ``--tile-km``)
+    is planned in tiles and written here instead: ``None`` is returned then.
+    """
     prepare_builtin(request.charts, say)
-    with _recorded_warnings() as notes:
-        t_load = time.perf_counter()
-        with say.status("reading and rasterising the charts"):
-            loaded = load_world(request)
-        load_s = time.perf_counter() - t_load
-        unknown_geom = (
-            read_obstacle_polygons(unknown, loaded.crs, loaded.spec.bounds, request.chart_options.enc.hazard_radius_m)
-            if unknown is not None
-            else None
-        )
-        params = placed(params, loaded, start_lonlat)
+    if tiles is not None and tiles.tile_km is not None:
+        run_tiled(tiles, _tiled_output(files, gpx, outputs), say)
+        return None
+    try:
         with say.progress("planning") as progress:
-            try:
-                mission = plan_mission(loaded.world, loaded.area_local, params, unknown_geom, progress=progress)
-            except UnknownCoversAreaError as exc:
-                raise FileInputError(str(unknown), f"these obstacles {exc}") from None
-    info = dataclasses.replace(_run_info(loaded, request.charts, unknown, notes, mission), load_s=load_s)
-    for line in info.warnings:
+            done = plan_one(PlanTask("plan", request, params, unknown, start_lonlat), progress=progress)
+    except GridTooLargeError:
+        if tiles is None or files is None or files.folder is None or request.area == "-":
+            raise
+        run_tiled(tiles, _tiled_output(files, gpx, outputs), say)
+        return None
+    for line in done.info.warnings:
         say.warn(line)
-    for c in loaded.charts:
+    for c in done.loaded.charts:
         say.detail(f"{c.source}: {c.description}")
-    for note in loaded.notes:
+    for note in done.loaded.notes:
         say.info(note)
-    return loaded, mission, info
+    return done.loaded, done.mission, done.info
+
+
+def _tiled_output(files: PlanFiles | None, gpx: GpxOptions | None, outputs: OutputSet | None) -> TiledOutput:
+    """Where a tiled plan goes: ``--out DIR`` (its tiles' folders in it)."""
+    if files is None or files.folder is None or gpx is None or outputs is None:
+        raise ParameterError("tile_km", "writes a folder per tile and the joined route: give --out DIR")
+    return TiledOutput(files.folder, outputs, lambda folder: dataclasses.replace(files, folder=folder, geojson=None), gpx)
 
 
 def check_percent(value: float | None) -> None:
     """``--min-coverage`` is a percentage."""
     if value is not None and not (math.isfinite(value) and 0.0 <= value <= 100.0):
         raise ParameterError("min_coverage_pct", f"must be a percentage from 0 to 100, not {value:g}")
-
-
-@contextmanager
-def _recorded_warnings() -> Iterator[list[str]]:
-    """Collect the :class:`UsvplanWarning` messages raised in the body (printed later, and reported)."""
-    notes: list[str] = []
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", UsvplanWarning)
-        try:
-            yield notes
-        finally:
-            notes.extend(str(w.message) for w in caught)
-
-
-def placed(params: MissionParams, loaded: LoadedWorld, start_lonlat: XY | None) -> MissionParams:
-    """The parameters with the launch position and true north on the loaded world's grid."""
-    start_xy: XY | None = None
-    if start_lonlat is not None:
-        p = to_crs(Point(*start_lonlat), WGS84, loaded.crs)
-        start_xy = (p.x, p.y)
-    c = loaded.area_input.lonlat().centroid
-    sweep = dataclasses.replace(params.sweep, start=start_xy, grid_north_deg=grid_bearing_of_true_north(loaded.crs, c.x, c.y))
-    return dataclasses.replace(params, sweep=sweep)
-
-
-def _run_info(loaded: LoadedWorld, charts: tuple[str, ...], unknown: Path | None, notes: list[str], m: Mission) -> RunInfo:
-    return RunInfo(
-        area=loaded.area_input.source,
-        charts=charts,
-        unknown=None if unknown is None else str(unknown),
-        crs=loaded.crs,
-        chart_descriptions=tuple(f"{ch.source}: {ch.description}" for ch in loaded.charts) + loaded.notes,
-        warnings=tuple(notes) + loaded.warnings() + mission_warnings(m),
-    )
 
 
 def _summary(m: Mission, targets: dict[str, Path], report: Report, folder: Path | None, say: Messages) -> None:

@@ -56,6 +56,9 @@ class WorldRequest:
         the area's centroid.
     area_crs
         CRS of a CRS-less area file.
+    area_given
+        The area already read (a vehicle's sub-area, a feature of a batch),
+        instead of ``area`` or ``datum``; ``area`` still names it.
     """
 
     area: str
@@ -66,6 +69,7 @@ class WorldRequest:
     safety_m: float = 20.0
     crs: str | None = None
     area_crs: str | None = None
+    area_given: AreaInput | None = None
 
     def __post_init__(self) -> None:
         require_non_negative(self.safety_m, "safety_m")
@@ -118,11 +122,7 @@ def load_world(req: WorldRequest, widen: bool = True) -> LoadedWorld:
     water there is built at the asked resolution and kept if it reaches
     more, and said in the world's notes.
     """
-    area_input = (
-        AreaInput(source=req.datum.label, geometry=req.datum.area(), crs=WGS84)
-        if req.datum is not None
-        else read_area(req.area, area_crs=req.area_crs)
-    )
+    area_input = read_area_of(req)
     crs = local_crs_for(area_input, req.crs)
     area_local = area_input.to(crs)
     loaded = _load(req, area_input, area_local, crs, req.grid)
@@ -145,6 +145,15 @@ def load_world(req: WorldRequest, widen: bool = True) -> LoadedWorld:
         return loaded
     note = f"grid margin widened to {margin:g} m: {gained / 1e6:.3f} km2 of the area's water joins the rest only beyond the area"
     return dataclasses.replace(wider, notes=(note,))
+
+
+def read_area_of(req: WorldRequest) -> AreaInput:
+    """The request's area: given, made from the datum, or read from its file."""
+    if req.area_given is not None:
+        return req.area_given
+    if req.datum is not None:
+        return AreaInput(source=req.datum.label, geometry=req.datum.area(), crs=WGS84)
+    return read_area(req.area, area_crs=req.area_crs)
 
 
 #: Shares of the area above which the world warns: land (or obstacles), no chart data, beyond a vector chart's data.

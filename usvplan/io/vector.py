@@ -219,15 +219,25 @@ def read_area(path: Source, area_crs: str | None = None, layer: str | None = Non
     if layer is None and p != "-":
         layer = _area_layer(p, label)
     lay = read_layer(_gdal_source(p), label, layer=layer)
+    return area_of(label, list(lay.geoms), _layer_crs(lay, label, area_crs))
+
+
+def _layer_crs(lay: Layer, label: str, area_crs: str | None) -> CRS:
+    """The area layer's CRS, or ``--area-crs`` (warning when it overrides the file's)."""
     crs = lay.crs
     if area_crs is not None:
         given = parse_crs(area_crs, what="area_crs", metric=False)
         if crs is not None and crs != given:
-            warnings.warn(f"{label}: --area-crs {area_crs} overrides the file's CRS", UsvplanWarning, stacklevel=2)
+            warnings.warn(f"{label}: --area-crs {area_crs} overrides the file's CRS", UsvplanWarning, stacklevel=3)
         crs = given
     if crs is None:
         raise FileInputError(label, "has no CRS; give it with --area-crs (e.g. --area-crs EPSG:4326)")
-    geoms = [g for g in lay.geoms if g is not None and not g.is_empty]
+    return crs
+
+
+def area_of(label: str, features: Sequence[BaseGeometry | None], crs: CRS) -> AreaInput:
+    """A search area from features: the union of their polygons, repaired where invalid, checked."""
+    geoms = [g for g in features if g is not None and not g.is_empty]
     polys = []
     dropped = 0
     repaired = 0
@@ -243,9 +253,9 @@ def read_area(path: Source, area_crs: str | None = None, layer: str | None = Non
             if not part.is_empty:
                 polys.append(part)
     if dropped:
-        warnings.warn(f"{label}: ignored {dropped} feature(s) that are not polygons", UsvplanWarning, stacklevel=2)
+        warnings.warn(f"{label}: ignored {dropped} feature(s) that are not polygons", UsvplanWarning, stacklevel=3)
     if repaired:
-        warnings.warn(f"{label}: repaired {repaired} invalid polygon(s)", UsvplanWarning, stacklevel=2)
+        warnings.warn(f"{label}: repaired {repaired} invalid polygon(s)", UsvplanWarning, stacklevel=3)
     if not polys:
         raise FileInputError(label, "has no polygon to search (a search area must be a polygon or multipolygon)")
     area = shapely.union_all(polys)
@@ -254,6 +264,28 @@ def read_area(path: Source, area_crs: str | None = None, layer: str | None = Non
     if crs.is_geographic:
         _check_lonlat(label, area, crs)
     return AreaInput(source=label, geometry=area, crs=crs)
+
+
+def read_areas(path: Source, area_crs: str | None = None, layer: str | None = None) -> tuple[list[BaseGeometry | None], dict[str, np.ndarray], CRS]:
+    """Every feature of an areas file (``usvplan batch``): geometries, attribute columns, CRS.
+
+    Each feature is checked as an area when it is planned, so that one bad
+    feature does not stop the others.
+    """
+    p = check_readable(path)
+    label = "<stdin>" if p == "-" else p
+    if layer is None and p != "-":
+        layer = _area_layer(p, label)
+    info_fields: list[str] = []
+    if p != "-":
+        try:
+            info_fields = list(pyogrio.read_info(p, layer=layer)["fields"])
+        except (DataSourceError, DataLayerError) as exc:
+            raise FileInputError(label, _gdal_problem(exc)) from None
+    lay = read_layer(_gdal_source(p), label, layer=layer, columns=info_fields)
+    if not len(lay.geoms):
+        raise FileInputError(label, "has no features: a batch needs one area per feature")
+    return list(lay.geoms), lay.attributes, _layer_crs(lay, label, area_crs)
 
 
 def _area_layer(p: str, label: str) -> str | None:

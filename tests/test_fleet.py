@@ -1,0 +1,112 @@
+"""The fleet's split (usvplan.fleet): shares in proportion to the vehicles' effort, a partition of the area, cuts on the lane lattice."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from shapely.geometry import Point, box
+from shapely.ops import unary_union
+
+from tests.conftest import WorldFactory
+from usvplan.errors import ParameterError, PlanningError
+from usvplan.fleet import (
+    FleetVehicle,
+    cell_costs,
+    check_fleet,
+    effort_rate_m2_h,
+    frame_of,
+    split_water,
+)
+
+
+def _shares(world, parts) -> list[float]:  # type: ignore[no-untyped-def]
+    water = world.navigable & world.area_mask
+    counts = [int(np.count_nonzero(world.spec.rasterize(p) & water)) for p in parts]
+    return [c / sum(counts) for c in counts]
+
+
+@pytest.mark.parametrize("weights", [[1, 1], [1, 1, 1, 1], [1, 2, 3], [5, 1, 1, 1, 1, 1, 1, 1]])
+def test_the_water_is_shared_in_proportion_to_the_weights(tiny_world: WorldFactory, weights: list[float]) -> None:
+    area = box(0, 0, 400, 300)
+    world = tiny_world(area, obstacles=[Point(120, 150).buffer(40), box(300, 0, 330, 120)], resolution=2.0, margin=10.0)
+    parts = split_water(world.navigable & world.area_mask, world.spec, area, weights, frame_of(area, 0.0, None))
+    wanted = [w / sum(weights) for w in weights]
+    for got, want in zip(_shares(world, parts), wanted):
+        # A cut falls between two cells' coordinates: a column of cells at most.
+        assert got == pytest.approx(want, abs=0.02)
+
+
+def test_the_sub_areas_partition_the_area(tiny_world: WorldFactory) -> None:
+    area = Point(200, 150).buffer(140)
+    world = tiny_world(area, obstacles=[box(150, 100, 200, 180)], resolution=2.0)
+    parts = split_water(world.navigable & world.area_mask, world.spec, area, [1, 1, 1, 1, 1], frame_of(area, 30.0, None))
+    assert unary_union(parts).symmetric_difference(area).area < 1e-6 * area.area
+    for i in range(len(parts)):
+        for j in range(i + 1, len(parts)):
+            assert parts[i].intersection(parts[j]).area < 1e-6 * area.area
+
+
+def test_cuts_along_the_lanes_fall_on_the_lane_lattice(tiny_world: WorldFactory) -> None:
+    # Wider across the lanes (north-south lanes, the area 600 m east-west): the cut is along them, on a multiple of S.
+    area = box(0, 0, 600, 200)
+    world = tiny_world(area, resolution=2.0)
+    s = 50.0
+    frame = frame_of(area, 0.0, s)
+    parts = split_water(world.navigable & world.area_mask, world.spec, area, [1, 2], frame)
+    west_edge = parts[1].bounds[0]
+    assert west_edge == pytest.approx(parts[0].bounds[2])
+    k = west_edge / s
+    assert abs(k - round(k)) < 1e-3
+    # The lattice costs the shares at most half a lane of water.
+    assert _shares(world, parts)[0] == pytest.approx(1 / 3, abs=s / 2 / 600)
+
+
+def test_a_long_piece_is_cut_across_the_lanes(tiny_world: WorldFactory) -> None:
+    # North-south lanes over a tall area: the cut runs east-west, so both pieces stay compact.
+    area = box(0, 0, 100, 800)
+    world = tiny_world(area, resolution=4.0)
+    parts = split_water(world.navigable & world.area_mask, world.spec, area, [1, 1], frame_of(area, 0.0, 25.0))
+    heights = [p.bounds[3] - p.bounds[1] for p in parts]
+    assert heights == pytest.approx([400, 400], abs=8)
+
+
+def test_costs_move_the_cut(tiny_world: WorldFactory) -> None:
+    # The west half twice as costly per cell: equal costs where 2 x = (2 * 300 + 300) / 2.
+    area = box(0, 0, 600, 200)
+    world = tiny_world(area, resolution=2.0)
+    water = world.navigable & world.area_mask
+    halves = [water & world.spec.rasterize(box(-50, -50, 300, 250)), water & world.spec.rasterize(box(300, -50, 650, 250))]
+    cost = cell_costs(world.spec.shape, halves, [2.0 * np.count_nonzero(halves[0]), float(np.count_nonzero(halves[1]))])
+    parts = split_water(water, world.spec, area, [1, 1], frame_of(area, 0.0, None), cost=cost)
+    assert parts[0].bounds[2] == pytest.approx(225.0, abs=4.0)
+
+
+def test_no_water_to_share_is_a_planning_error(tiny_world: WorldFactory) -> None:
+    area = box(0, 0, 100, 100)
+    world = tiny_world(area, resolution=2.0)
+    with pytest.raises(PlanningError):
+        split_water(np.zeros(world.spec.shape, dtype=bool), world.spec, area, [1, 1], frame_of(area, 0.0, None))
+
+
+def test_effort_rate_is_speed_times_sweep_width() -> None:
+    v = FleetVehicle("a", 6.0)
+    assert effort_rate_m2_h(v, 283.0) == pytest.approx(6 * 1852.0 * 283.0)
+
+
+@pytest.mark.parametrize(
+    "make, text",
+    [
+        (lambda: FleetVehicle("a b", 6.0), "letters"),
+        (lambda: FleetVehicle("", 6.0), "letters"),
+        (lambda: FleetVehicle("a", 0.0), "greater than 0"),
+        (lambda: FleetVehicle("a", math.nan), "finite"),
+        (lambda: FleetVehicle("a", 6.0, -5.0), "greater than 0"),
+        (lambda: check_fleet([FleetVehicle("a", 6.0), FleetVehicle("a", 5.0)]), "must differ"),
+        (lambda: check_fleet([]), "from 1 to 64"),
+    ],
+)
+def test_bad_vehicles_are_refused(make, text: str) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(ParameterError, match=text):
+        make()

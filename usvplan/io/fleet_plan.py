@@ -1,0 +1,203 @@
+"""A fleet's plan: the area split between the vehicles, each sub-area planned as a task, the fleet measured.
+
+1. The area's world is loaded once at a coarse resolution (at most
+   :data:`SPLIT_CELLS` cells): the split needs where the navigable water
+   is, not its every cell.
+2. :func:`usvplan.fleet.split_water` cuts it into sub-areas of equal
+   search time for their vehicles.
+3. Each sub-area is a :class:`~usvplan.io.tasks.PlanTask` at the asked
+   resolution, in the area's CRS, run by :func:`~usvplan.io.tasks.run_tasks`
+   (here, in a process pool, or on Dask).
+4. When the slowest vehicle needs more than :data:`REBALANCE_ABOVE` times
+   the fastest one's time, the split is made again once with each coarse
+   cell weighed by the time its first sub-area took per cell, and the
+   better of the two plans (the earlier completion) is kept.
+5. The fleet's coverage is measured again over the union of the routes,
+   on every sub-area's own grid.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from shapely.geometry.base import BaseGeometry
+
+from usvplan.coverage import sweep_width
+from usvplan.crs import WGS84, grid_bearing_of_true_north, to_crs
+from usvplan.fleet import (
+    FleetVehicle,
+    UnionCoverage,
+    cell_costs,
+    effort_rate_m2_h,
+    fleet_union,
+    frame_of,
+    split_water,
+)
+from usvplan.geometry import XY
+from usvplan.grid.spec import grid_spec_for
+from usvplan.io.inputs import (
+    LoadedWorld,
+    WorldRequest,
+    load_world,
+    local_crs_for,
+    read_area_of,
+)
+from usvplan.io.tasks import PlanOutcome, PlanTask, run_tasks
+from usvplan.io.vector import AreaInput
+from usvplan.mission import MissionParams
+from usvplan.sweep.frame import min_width_bearing
+
+#: Cells of the coarse grid the split is made on.
+SPLIT_CELLS = 1_000_000
+#: Imbalance (slowest / fastest vehicle) above which the split is made again, once.
+REBALANCE_ABOVE = 1.1
+
+
+@dataclass(frozen=True)
+class FleetJob:
+    """A fleet's plan to make.
+
+    Attributes
+    ----------
+    vehicles
+        The fleet.
+    requests
+        The world each vehicle's plan loads (its margin follows its sensor); the area is the whole one.
+    params
+        Each vehicle's mission parameters.
+    unknown
+        File of obstacles on no chart, or ``None``.
+    start_lonlat
+        Common launch position, WGS 84 degrees: each vehicle's tour begins
+        at its sub-area's lane end nearest it.
+    jobs, scheduler
+        Where the tasks run (:func:`usvplan.io.tasks.run_tasks`).
+    rebalance
+        Make the split again when the first is out of balance.
+    """
+
+    vehicles: tuple[FleetVehicle, ...]
+    requests: tuple[WorldRequest, ...]
+    params: tuple[MissionParams, ...]
+    unknown: Path | None = None
+    start_lonlat: XY | None = None
+    jobs: int = 1
+    scheduler: str | None = None
+    rebalance: bool = True
+
+
+@dataclass(frozen=True, eq=False)
+class FleetResult:
+    """The fleet's plan.
+
+    Attributes
+    ----------
+    vehicles
+        The fleet.
+    parts
+        Each vehicle's sub-area, metres (the area's local CRS).
+    outcomes
+        Each vehicle's plan.
+    split_world
+        The coarse world the split was made on.
+    union
+        Coverage of the union of the routes.
+    rounds
+        Splits made (2 when the first was rebalanced).
+    first_imbalance
+        The first split's imbalance.
+    bearing_deg
+        The cuts' lane direction, grid degrees.
+    """
+
+    vehicles: tuple[FleetVehicle, ...]
+    parts: tuple[BaseGeometry, ...]
+    outcomes: tuple[PlanOutcome, ...]
+    split_world: LoadedWorld
+    union: UnionCoverage
+    rounds: int
+    first_imbalance: float
+    bearing_deg: float
+
+    @property
+    def durations_s(self) -> list[float]:
+        """Each vehicle's search time, seconds."""
+        return [o.mission.metrics.duration_s for o in self.outcomes]
+
+    @property
+    def completion_s(self) -> float:
+        """When the last vehicle is done, seconds after they start."""
+        return max(self.durations_s)
+
+    @property
+    def imbalance(self) -> float:
+        """Longest search time over the shortest."""
+        return imbalance(self.durations_s)
+
+
+def imbalance(durations: Sequence[float]) -> float:
+    """Longest over shortest (infinite when one vehicle has nothing to do)."""
+    low = min(durations)
+    return max(durations) / low if low > 0 else math.inf
+
+
+def split_world_for(req: WorldRequest) -> LoadedWorld:
+    """The whole area's world on a grid of at most :data:`SPLIT_CELLS` cells, in the CRS every sub-area plans in."""
+    area_input = read_area_of(req)
+    crs = local_crs_for(area_input, req.crs)
+    cells = grid_spec_for(area_input.to(crs), dataclasses.replace(req.grid, max_cells=2**62), crs).cells
+    res = req.grid.resolution_m * max(1.0, math.ceil(math.sqrt(cells / SPLIT_CELLS)))
+    coarse = dataclasses.replace(
+        req, area_given=area_input, crs=crs.to_wkt(), grid=dataclasses.replace(req.grid, resolution_m=res, max_cells=4 * SPLIT_CELLS)
+    )
+    return load_world(coarse)
+
+
+def plan_fleet(job: FleetJob) -> FleetResult:
+    """Split the area, plan every sub-area, rebalance once if need be, measure the union."""
+    split = split_world_for(job.requests[0])
+    w = split.world
+    water = w.navigable & w.area_mask
+    sweeps = [p.sweep for p in job.params]
+    spacings = {s.spacing_m for s in sweeps}
+    lattice = spacings.pop() if len(spacings) == 1 else None
+    if sweeps[0].angle_deg is not None:
+        c = split.area_input.lonlat().centroid
+        bearing = sweeps[0].angle_deg + grid_bearing_of_true_north(split.crs, c.x, c.y)
+    else:
+        bearing = min_width_bearing(split.area_local, min(s.spacing_m for s in sweeps))
+    frame = frame_of(split.area_local, bearing, lattice)
+    weights = [effort_rate_m2_h(v, sweep_width(p.footprint, p.sensor.range_m, p.sweep_width_m)) for v, p in zip(job.vehicles, job.params)]
+    parts = split_water(water, w.spec, split.area_local, weights, frame)
+    outcomes = _plan_parts(job, split, parts)
+    first = imbalance([o.mission.metrics.duration_s for o in outcomes])
+    rounds = 1
+    if job.rebalance and len(parts) > 1 and first > REBALANCE_ABOVE:
+        masks = [w.spec.rasterize(p) & water for p in parts]
+        cost = cell_costs(w.spec.shape, masks, [o.mission.metrics.duration_s for o in outcomes])
+        again = split_water(water, w.spec, split.area_local, weights, frame, cost=cost)
+        second = _plan_parts(job, split, again)
+        rounds = 2
+        if max(o.mission.metrics.duration_s for o in second) < max(o.mission.metrics.duration_s for o in outcomes):
+            parts, outcomes = again, second
+    union = fleet_union(
+        [o.mission.world for o in outcomes],
+        [o.mission.coverage.covered | o.mission.coverage.missed for o in outcomes],
+        [o.mission.route for o in outcomes],
+        [o.mission.coverage.radius_m for o in outcomes],
+    )
+    return FleetResult(job.vehicles, tuple(parts), tuple(outcomes), split, union, rounds, first, frame.grid_bearing_deg)
+
+
+def _plan_parts(job: FleetJob, split: LoadedWorld, parts: Sequence[BaseGeometry]) -> list[PlanOutcome]:
+    """Every vehicle's sub-area planned, in the area's CRS."""
+    crs_text = split.crs.to_wkt()
+    tasks = []
+    for v, req, params, part in zip(job.vehicles, job.requests, job.params, parts):
+        sub = AreaInput(source=f"{split.area_input.source} [{v.name}]", geometry=to_crs(part, split.crs, WGS84), crs=WGS84)
+        tasks.append(PlanTask(v.name, dataclasses.replace(req, area_given=sub, crs=crs_text), params, job.unknown, job.start_lonlat))
+    return run_tasks(tasks, job.jobs, job.scheduler)
