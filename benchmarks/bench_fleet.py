@@ -56,7 +56,7 @@ def fleet_row(world: str, n: int, t1_h: float, tmp: Path) -> dict[str, Any]:
     return {
         "world": world, "vehicles": n, "completion_h": f["completion_h"], "vs_t1_over_n": f["completion_h"] / (t1_h / n),
         "imbalance": f["imbalance"], "union_coverage_pct": f["union_coverage_pct"], "rounds": f["split_rounds"],
-        "first_imbalance": f["first_imbalance"], "wall_s": round(wall, 1),
+        "first_imbalance": f["first_imbalance"], "by_round": f["imbalance_by_round"], "wall_s": round(wall, 1),
     }
 
 

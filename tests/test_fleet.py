@@ -13,10 +13,10 @@ from tests.conftest import WorldFactory
 from usvplan.errors import ParameterError, PlanningError
 from usvplan.fleet import (
     FleetVehicle,
-    cell_costs,
     check_fleet,
     effort_rate_m2_h,
     frame_of,
+    reweighted,
     split_water,
 )
 
@@ -73,12 +73,13 @@ def test_a_long_piece_is_cut_across_the_lanes(tiny_world: WorldFactory) -> None:
 
 
 def test_costs_move_the_cut(tiny_world: WorldFactory) -> None:
-    # The west half twice as costly per cell: equal costs where 2 x = (2 * 300 + 300) / 2.
+    # Its cells are now 4/3 against 2/3: equal costs where 4/3 x = (4/3 * 300 + 2/3 * 300) / 2.
     area = box(0, 0, 600, 200)
     world = tiny_world(area, resolution=2.0)
     water = world.navigable & world.area_mask
     halves = [water & world.spec.rasterize(box(-50, -50, 300, 250)), water & world.spec.rasterize(box(300, -50, 650, 250))]
-    cost = cell_costs(world.spec.shape, halves, [2.0 * np.count_nonzero(halves[0]), float(np.count_nonzero(halves[1]))])
+    # The west half took twice the east half's time for the same water.
+    cost = reweighted(np.ones(world.spec.shape), halves, [2.0, 1.0])
     parts = split_water(water, world.spec, area, [1, 1], frame_of(area, 0.0, None), cost=cost)
     assert parts[0].bounds[2] == pytest.approx(225.0, abs=4.0)
 

@@ -13,8 +13,8 @@ the area) and divides it by recursive bisection in the frame of the lanes:
   so that the sub-areas' lanes continue the one pattern of the whole area
   with no strip between them;
 * a cell may weigh more than its area (:func:`split_water`'s ``cost``):
-  the time a first plan of its sub-area spent per cell, for a second,
-  better balanced, split.
+  scaled, round after round, by how much slower than the fleet's mean the
+  plan of its sub-area was (:func:`reweighted`), for better balanced splits.
 
 Sub-areas are convex cuts of the area, so each is the area's own polygon
 inside a convex piece; the water of one may be in several parts, joined
@@ -236,13 +236,22 @@ def _sub_area(area: BaseGeometry, cuts: list[tuple[str, float, bool]], frame: Sp
     return shapely.make_valid(piece)
 
 
-def cell_costs(shape: tuple[int, int], parts: Sequence[Mask], seconds: Sequence[float]) -> npt.NDArray[np.float64]:
-    """Each cell's cost for a second split: the seconds its part took per cell of it (0 outside every part)."""
-    out = np.zeros(shape, dtype=np.float64)
-    for mask, s in zip(parts, seconds):
-        n = int(np.count_nonzero(mask))
-        if n:
-            out[mask] = s / n
+def reweighted(
+    cost: npt.NDArray[np.float64], parts: Sequence[Mask], hours: Sequence[float]
+) -> npt.NDArray[np.float64]:
+    """The cells' costs for the next split: each part's cells scaled by its time over the mean time.
+
+    A sub-area that took longer than the mean holds costlier water than the
+    split thought (coast, islands, transits): the next split gives its
+    vehicle less of it. Scaling what the last costs were keeps what earlier
+    rounds learnt where the cuts did not move.
+    """
+    out = np.array(cost, dtype=np.float64, copy=True)
+    mean = float(np.mean(hours))
+    if mean <= 0:
+        return out
+    for mask, h in zip(parts, hours):
+        out[mask] *= max(h, 1e-9) / mean
     return out
 
 

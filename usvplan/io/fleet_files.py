@@ -65,6 +65,7 @@ class FleetFigures:
     total_length_km: float | None
     split_rounds: int
     first_imbalance: float | None
+    imbalance_by_round: tuple[float | None, ...]
     cut_bearing_deg: float | None
 
 
@@ -106,6 +107,7 @@ def fleet_report(result: FleetResult, runtime_s: float) -> FleetReport:
         total_length_km=rounded(sum(o.mission.metrics.length_m for o in result.outcomes) / 1000.0, 3),
         split_rounds=result.rounds,
         first_imbalance=rounded(result.first_imbalance, 3),
+        imbalance_by_round=tuple(rounded(h, 3) for h in result.history),
         cut_bearing_deg=rounded(result.bearing_deg, 1),
     )
     warnings = tuple(f"{o.name}: {w}" for o in result.outcomes for w in o.info.warnings)
@@ -143,7 +145,8 @@ def write_fleet_report_md(path: str | os.PathLike[str], report: FleetReport) -> 
         f"**{f.imbalance:.3f}**; the routes together cover **{f.union_coverage_pct:.2f} %** of "
         f"{f.union_water_km2:.3f} km2 of reachable water; {f.total_length_km:.1f} km sailed in all.",
         "",
-        f"Split: {f.split_rounds} round(s) (first imbalance {f.first_imbalance:.3f}); cuts along lanes at "
+        f"Split: {f.split_rounds} round(s), imbalance by round {', '.join(f'{h:.3f}' for h in f.imbalance_by_round if h is not None)}; "
+        f"the plan of the earliest completion kept; cuts along lanes at "
         f"{f.cut_bearing_deg:g} deg grid.",
         "",
         "| vehicle | speed kn | S m | W m | sub-area km2 | water km2 | route km | time h | coverage % | POD |",

@@ -8,10 +8,11 @@
 3. Each sub-area is a :class:`~usvplan.io.tasks.PlanTask` at the asked
    resolution, in the area's CRS, run by :func:`~usvplan.io.tasks.run_tasks`
    (here, in a process pool, or on Dask).
-4. When the slowest vehicle needs more than :data:`REBALANCE_ABOVE` times
-   the fastest one's time, the split is made again once with each coarse
-   cell weighed by the time its first sub-area took per cell, and the
-   better of the two plans (the earlier completion) is kept.
+4. While the slowest vehicle needs more than :data:`REBALANCE_ABOVE` times
+   the fastest one's time, the split is made again (at most
+   :data:`MAX_ROUNDS` splits in all), each coarse cell's cost scaled by
+   its last sub-area's time over the fleet's mean, and the plan with the
+   earliest completion is kept.
 5. The fleet's coverage is measured again over the union of the routes,
    on every sub-area's own grid.
 """
@@ -24,6 +25,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.coverage import sweep_width
@@ -31,10 +33,10 @@ from usvplan.crs import WGS84, grid_bearing_of_true_north, to_crs
 from usvplan.fleet import (
     FleetVehicle,
     UnionCoverage,
-    cell_costs,
     effort_rate_m2_h,
     fleet_union,
     frame_of,
+    reweighted,
     split_water,
 )
 from usvplan.geometry import XY
@@ -53,8 +55,10 @@ from usvplan.sweep.frame import min_width_bearing
 
 #: Cells of the coarse grid the split is made on.
 SPLIT_CELLS = 1_000_000
-#: Imbalance (slowest / fastest vehicle) above which the split is made again, once.
+#: Imbalance (slowest / fastest vehicle) above which the split is made again.
 REBALANCE_ABOVE = 1.1
+#: Most splits made (the first and its rebalancings).
+MAX_ROUNDS = 4
 
 
 @dataclass(frozen=True)
@@ -106,10 +110,8 @@ class FleetResult:
         The coarse world the split was made on.
     union
         Coverage of the union of the routes.
-    rounds
-        Splits made (2 when the first was rebalanced).
-    first_imbalance
-        The first split's imbalance.
+    history
+        The imbalance of each split made, in order (the first, then each rebalancing).
     bearing_deg
         The cuts' lane direction, grid degrees.
     """
@@ -119,9 +121,18 @@ class FleetResult:
     outcomes: tuple[PlanOutcome, ...]
     split_world: LoadedWorld
     union: UnionCoverage
-    rounds: int
-    first_imbalance: float
+    history: tuple[float, ...]
     bearing_deg: float
+
+    @property
+    def rounds(self) -> int:
+        """Splits made."""
+        return len(self.history)
+
+    @property
+    def first_imbalance(self) -> float:
+        """The first split's imbalance."""
+        return self.history[0]
 
     @property
     def durations_s(self) -> list[float]:
@@ -158,7 +169,7 @@ def split_world_for(req: WorldRequest) -> LoadedWorld:
 
 
 def plan_fleet(job: FleetJob) -> FleetResult:
-    """Split the area, plan every sub-area, rebalance once if need be, measure the union."""
+    """Split the area, plan every sub-area, rebalance while out of balance, measure the union."""
     split = split_world_for(job.requests[0])
     w = split.world
     water = w.navigable & w.area_mask
@@ -172,25 +183,34 @@ def plan_fleet(job: FleetJob) -> FleetResult:
         bearing = min_width_bearing(split.area_local, min(s.spacing_m for s in sweeps))
     frame = frame_of(split.area_local, bearing, lattice)
     weights = [effort_rate_m2_h(v, sweep_width(p.footprint, p.sensor.range_m, p.sweep_width_m)) for v, p in zip(job.vehicles, job.params)]
+    cost = np.ones(w.spec.shape)
     parts = split_water(water, w.spec, split.area_local, weights, frame)
     outcomes = _plan_parts(job, split, parts)
-    first = imbalance([o.mission.metrics.duration_s for o in outcomes])
+    first = best = imbalance(_hours(outcomes))
     rounds = 1
-    if job.rebalance and len(parts) > 1 and first > REBALANCE_ABOVE:
-        masks = [w.spec.rasterize(p) & water for p in parts]
-        cost = cell_costs(w.spec.shape, masks, [o.mission.metrics.duration_s for o in outcomes])
+    history = [first]
+    latest = (parts, outcomes)
+    while job.rebalance and len(parts) > 1 and best > REBALANCE_ABOVE and rounds < MAX_ROUNDS:
+        # Each cell's cost is scaled by how much slower (or faster) than the fleet's mean its sub-area was.
+        cost = reweighted(cost, [w.spec.rasterize(p) & water for p in latest[0]], _hours(latest[1]))
         again = split_water(water, w.spec, split.area_local, weights, frame, cost=cost)
-        second = _plan_parts(job, split, again)
-        rounds = 2
-        if max(o.mission.metrics.duration_s for o in second) < max(o.mission.metrics.duration_s for o in outcomes):
-            parts, outcomes = again, second
+        latest = (again, _plan_parts(job, split, again))
+        rounds += 1
+        history.append(imbalance(_hours(latest[1])))
+        if max(_hours(latest[1])) < max(_hours(outcomes)):
+            parts, outcomes = latest
+            best = imbalance(_hours(outcomes))
     union = fleet_union(
         [o.mission.world for o in outcomes],
         [o.mission.coverage.covered | o.mission.coverage.missed for o in outcomes],
         [o.mission.route for o in outcomes],
         [o.mission.coverage.radius_m for o in outcomes],
     )
-    return FleetResult(job.vehicles, tuple(parts), tuple(outcomes), split, union, rounds, first, frame.grid_bearing_deg)
+    return FleetResult(job.vehicles, tuple(parts), tuple(outcomes), split, union, tuple(history), frame.grid_bearing_deg)
+
+
+def _hours(outcomes: Sequence[PlanOutcome]) -> list[float]:
+    return [o.mission.metrics.duration_s / 3600.0 for o in outcomes]
 
 
 def _plan_parts(job: FleetJob, split: LoadedWorld, parts: Sequence[BaseGeometry]) -> list[PlanOutcome]:
