@@ -120,10 +120,11 @@ CASES: dict[str, Case] = {
     # Fleets and parallel planning.
     "vehicles=0": (_plan(AREA, CHART, "--vehicles", "0"), "1 or more", _named("--vehicles")),
     "vehicles=65": (_plan(AREA, CHART, "--vehicles", "65"), "from 1 to 64", _named("--vehicles")),
-    "vehicle-not-name-speed": (_plan(AREA, CHART, "--vehicle", "alpha"), "NAME:SPEED_KN", _named("--vehicle")),
+    "vehicle-not-name-speed": (_plan(AREA, CHART, "--vehicle", "alpha"), "NAME:SPEED_KN[:SENSOR_M][@LON,LAT]", _named("--vehicle")),
     "vehicle-speed-not-a-number": (_plan(AREA, CHART, "--vehicle", "alpha:fast"), "must be numbers", _named("--vehicle")),
     "vehicle-speed=0": (_plan(AREA, CHART, "--vehicle", "alpha:0"), "greater than 0", _named("--vehicle")),
     "vehicle-name-a-path": (_plan(AREA, CHART, "--vehicle", "../alpha:6"), "letters, digits", _named("--vehicle")),
+    "vehicle-launch-off-the-globe": (_plan(AREA, CHART, "--vehicle", "alpha:6@200,38"), "must be LON,LAT", _named("--vehicle")),
     "vehicle-names-twice": (_plan(AREA, CHART, "--vehicle", "alpha:6", "--vehicle", "alpha:5"), "must differ", _named("--vehicle")),
     "vehicles-and-vehicle": (_plan(AREA, CHART, "--vehicles", "3", "--vehicle", "alpha:6"), "the vehicles named", _named("--vehicles")),
     "vehicles-with-o": (_plan(AREA, CHART, "--vehicles", "2", "-o", "fleet.geojson"), "fleet.geojson in --out", _named("-o")),

@@ -108,6 +108,16 @@ def test_a_faster_vehicle_gets_more_water(tmp_path: Path) -> None:
     assert report["fleet"]["imbalance"] < 1.25
 
 
+def test_each_vehicle_takes_the_sub_area_nearest_its_launch(tmp_path: Path) -> None:
+    west, east = "121.515,38.812", "121.595,38.83"
+    for first, second in ((west, east), (east, west)):
+        out = tmp_path / first
+        _run(out, "--vehicle", f"a:6@{first}", "--vehicle", f"b:6@{second}", "--no-rebalance")
+        feats = json.loads((out / "fleet.geojson").read_text())["features"]
+        x = {f["properties"]["vehicle"]: shape(f["geometry"]).centroid.x for f in feats if f["properties"]["kind"] == "sub_area"}
+        assert (x["a"] < x["b"]) == (first == west)
+
+
 def test_an_unreachable_scheduler_is_named_and_nothing_written(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "out"
     code = main([*BASE, "--out", str(out), "--vehicles", "2", "--scheduler", "tcp://127.0.0.1:9"])

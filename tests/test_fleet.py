@@ -12,6 +12,7 @@ from shapely.ops import unary_union
 from tests.conftest import WorldFactory
 from usvplan.errors import ParameterError, PlanningError
 from usvplan.fleet import (
+    assigned,
     FleetVehicle,
     check_fleet,
     effort_rate_m2_h,
@@ -82,6 +83,14 @@ def test_costs_move_the_cut(tiny_world: WorldFactory) -> None:
     cost = reweighted(np.ones(world.spec.shape), halves, [2.0, 1.0])
     parts = split_water(water, world.spec, area, [1, 1], frame_of(area, 0.0, None), cost=cost)
     assert parts[0].bounds[2] == pytest.approx(225.0, abs=4.0)
+
+
+def test_vehicles_of_equal_weight_take_the_parts_nearest_their_launch() -> None:
+    parts = [box(0, 0, 10, 10), box(10, 0, 20, 10), box(20, 0, 30, 10)]
+    # a and c swap; b, heavier, keeps the part cut for it.
+    assert assigned(parts, [1, 2, 1], [(29.0, 5.0), (1.0, 5.0), (1.0, 5.0)]) == [2, 1, 0]
+    assert assigned(parts, [1, 1, 1], [None, None, None]) == [0, 1, 2]
+    assert assigned(parts, [1, 1, 1], [None, (25.0, 5.0), None]) in ([0, 2, 1], [1, 2, 0])
 
 
 def test_no_water_to_share_is_a_planning_error(tiny_world: WorldFactory) -> None:

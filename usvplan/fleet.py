@@ -36,7 +36,7 @@ from shapely.geometry.base import BaseGeometry
 
 from usvplan.coverage import searched_mask
 from usvplan.errors import ParameterError, PlanningError
-from usvplan.geometry import Mask, Points, unit
+from usvplan.geometry import XY, Mask, Points, unit
 from usvplan.grid.dilate import near
 from usvplan.grid.spec import GridSpec
 from usvplan.params import require_at_most, require_positive
@@ -61,11 +61,14 @@ class FleetVehicle:
         Search speed, knots.
     sensor_range_m
         Its sensor's range R, metres, or ``None`` for the plan's.
+    start_lonlat
+        Its own launch position, WGS 84 degrees, or ``None`` for the fleet's.
     """
 
     name: str
     speed_kn: float
     sensor_range_m: float | None = None
+    start_lonlat: XY | None = None
 
     def __post_init__(self) -> None:
         if not NAME_RE.match(self.name):
@@ -234,6 +237,35 @@ def _sub_area(area: BaseGeometry, cuts: list[tuple[str, float, bool]], frame: Sp
         ]
         piece = piece.intersection(Polygon(corners))
     return shapely.make_valid(piece)
+
+
+def assigned(parts: Sequence[BaseGeometry], weights: Sequence[float], starts: Sequence[XY | None]) -> list[int]:
+    """Which part each vehicle takes: the nearest to its launch position, among vehicles of the same weight.
+
+    Parts are cut for weights in order, so only vehicles of equal weight
+    may swap theirs; within each such group the sum of the distances from
+    the launch positions to the parts is least (an assignment problem). A
+    vehicle without a launch position counts nothing.
+
+    Returns
+    -------
+    list of int
+        For vehicle ``k``, the index of its part.
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    out = list(range(len(parts)))
+    groups: dict[float, list[int]] = {}
+    for k, w in enumerate(weights):
+        groups.setdefault(round(float(w), 6), []).append(k)
+    for members in groups.values():
+        if len(members) < 2 or all(starts[k] is None for k in members):
+            continue
+        cost = np.array([[0.0 if starts[k] is None else parts[j].distance(shapely.Point(starts[k])) for j in members] for k in members])
+        rows, cols = linear_sum_assignment(cost)
+        for r, c in zip(rows, cols):
+            out[members[r]] = members[c]
+    return out
 
 
 def reweighted(

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from usvplan.cli.messages import Messages, prepare_builtin
+from usvplan.cli.options import parse_lonlat
 from usvplan.errors import ParameterError
 from usvplan.fleet import FleetVehicle, check_fleet
 from usvplan.geometry import XY
@@ -39,16 +40,18 @@ MAX_JOBS = 256
 
 
 def parse_vehicle(text: str) -> FleetVehicle:
-    """``NAME:SPEED_KN[:SENSOR_M]`` as a vehicle."""
-    parts = text.split(":")
+    """``NAME:SPEED_KN[:SENSOR_M][@LON,LAT]`` as a vehicle (``@`` its own launch position)."""
+    spec, at, where = text.partition("@")
+    start = parse_lonlat(where, "vehicle") if at else None
+    parts = spec.split(":")
     if len(parts) not in (2, 3):
-        raise ParameterError("vehicle", f"must be NAME:SPEED_KN or NAME:SPEED_KN:SENSOR_M, not {text!r}")
+        raise ParameterError("vehicle", f"must be NAME:SPEED_KN[:SENSOR_M][@LON,LAT], not {text!r}")
     try:
         speed = float(parts[1])
         sensor = float(parts[2]) if len(parts) == 3 else None
     except ValueError:
         raise ParameterError("vehicle", f"{text!r}: speed and sensor range must be numbers") from None
-    return FleetVehicle(name=parts[0], speed_kn=speed, sensor_range_m=sensor)
+    return FleetVehicle(name=parts[0], speed_kn=speed, sensor_range_m=sensor, start_lonlat=start)
 
 
 def fleet_of(count: int, specs: Sequence[str], speed_kn: float) -> tuple[FleetVehicle, ...] | None:

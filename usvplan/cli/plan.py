@@ -94,7 +94,7 @@ MaxRoutePoints = Annotated[int, _opt("--max-route-points", metavar="N", panel=o.
 NoMap = Annotated[bool, _opt("--no-map", panel=o.OUTPUT, help="Do not draw map.png.")]
 FLEET = "Fleet and parallel options"
 Vehicles = Annotated[int, _opt("--vehicles", metavar="N", panel=FLEET, help="Share the area between N like vehicles (--speed, --sensor-range): sub-areas of equal search time, each planned on its own, files in DIR/usv1 ... DIR/usvN and the fleet's report, GeoJSON and map in DIR.")]
-VehicleSpec = Annotated[list[str] | None, _opt("--vehicle", metavar="NAME:KN[:M]", panel=FLEET, help="A vehicle of a mixed fleet: its name, speed in knots and, optionally, sensor range in metres; repeat for each.")]
+VehicleSpec = Annotated[list[str] | None, _opt("--vehicle", metavar="NAME:KN[:M][@LON,LAT]", panel=FLEET, help="A vehicle of a mixed fleet: its name, speed in knots and, optionally, sensor range in metres and its own launch position (it takes the sub-area nearest it among vehicles of its effort); repeat for each.")]
 Jobs = Annotated[int, _opt("--jobs", "-j", metavar="N", panel=FLEET, help="Plan a fleet's sub-areas (or an area's tiles) in N worker processes (0: one per core).")]
 Scheduler = Annotated[str | None, _opt("--scheduler", metavar="ADDRESS|local", panel=FLEET, help="Plan a fleet's sub-areas (or an area's tiles) on a Dask cluster: a scheduler's address (tcp://host:8786), or local for a LocalCluster of --jobs workers (needs usvplan[dask]).")]
 NoRebalance = Annotated[bool, _opt("--no-rebalance", panel=FLEET, help="Keep the first split even when the vehicles' times differ by more than 10 %.")]

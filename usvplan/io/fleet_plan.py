@@ -24,15 +24,17 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.coverage import sweep_width
-from usvplan.crs import WGS84, grid_bearing_of_true_north, to_crs
+from usvplan.crs import WGS84, grid_bearing_of_true_north, to_crs, transformer
 from usvplan.fleet import (
     FleetVehicle,
     UnionCoverage,
+    assigned,
     effort_rate_m2_h,
     fleet_union,
     frame_of,
@@ -184,7 +186,7 @@ def plan_fleet(job: FleetJob) -> FleetResult:
     frame = frame_of(split.area_local, bearing, lattice)
     weights = [effort_rate_m2_h(v, sweep_width(p.footprint, p.sensor.range_m, p.sweep_width_m)) for v, p in zip(job.vehicles, job.params)]
     cost = np.ones(w.spec.shape)
-    parts = split_water(water, w.spec, split.area_local, weights, frame)
+    parts = _split(job, split, water, weights, frame)
     outcomes = _plan_parts(job, split, parts)
     first = best = imbalance(_hours(outcomes))
     rounds = 1
@@ -193,7 +195,7 @@ def plan_fleet(job: FleetJob) -> FleetResult:
     while job.rebalance and len(parts) > 1 and best > REBALANCE_ABOVE and rounds < MAX_ROUNDS:
         # Each cell's cost is scaled by how much slower (or faster) than the fleet's mean its sub-area was.
         cost = reweighted(cost, [w.spec.rasterize(p) & water for p in latest[0]], _hours(latest[1]))
-        again = split_water(water, w.spec, split.area_local, weights, frame, cost=cost)
+        again = _split(job, split, water, weights, frame, cost=cost)
         latest = (again, _plan_parts(job, split, again))
         rounds += 1
         history.append(imbalance(_hours(latest[1])))
@@ -213,11 +215,33 @@ def _hours(outcomes: Sequence[PlanOutcome]) -> list[float]:
     return [o.mission.metrics.duration_s / 3600.0 for o in outcomes]
 
 
+def _starts_local(job: FleetJob, split: LoadedWorld) -> list[XY | None]:
+    """Each vehicle's launch position in the area's CRS (its own, else the fleet's), or ``None``."""
+    to_local = transformer(WGS84, split.crs)
+    out: list[XY | None] = []
+    for v in job.vehicles:
+        ll = v.start_lonlat or job.start_lonlat
+        if ll is None:
+            out.append(None)
+        else:
+            x, y = to_local.transform(*ll)
+            out.append((float(x), float(y)))
+    return out
+
+
+def _split(job: FleetJob, split: LoadedWorld, water: Any, weights: list[float], frame: Any, cost: Any = None) -> list[BaseGeometry]:
+    """The sub-areas, each given to the vehicle of its weight whose launch position is nearest."""
+    w = split.world
+    parts = split_water(water, w.spec, split.area_local, weights, frame, cost=cost)
+    order = assigned(parts, weights, [s if v.start_lonlat is not None else None for v, s in zip(job.vehicles, _starts_local(job, split))])
+    return [parts[k] for k in order]
+
+
 def _plan_parts(job: FleetJob, split: LoadedWorld, parts: Sequence[BaseGeometry]) -> list[PlanOutcome]:
     """Every vehicle's sub-area planned, in the area's CRS."""
     crs_text = split.crs.to_wkt()
     tasks = []
     for v, req, params, part in zip(job.vehicles, job.requests, job.params, parts):
         sub = AreaInput(source=f"{split.area_input.source} [{v.name}]", geometry=to_crs(part, split.crs, WGS84), crs=WGS84)
-        tasks.append(PlanTask(v.name, dataclasses.replace(req, area_given=sub, crs=crs_text), params, job.unknown, job.start_lonlat))
+        tasks.append(PlanTask(v.name, dataclasses.replace(req, area_given=sub, crs=crs_text), params, job.unknown, v.start_lonlat or job.start_lonlat))
     return run_tasks(tasks, job.jobs, job.scheduler)
