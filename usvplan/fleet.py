@@ -30,7 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+import rasterio.features
 import shapely
+import shapely.geometry
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
@@ -266,6 +268,42 @@ def assigned(parts: Sequence[BaseGeometry], weights: Sequence[float], starts: Se
         for r, c in zip(rows, cols):
             out[members[r]] = members[c]
     return out
+
+
+def unreachable_water(world: GridWorld, share: float = 0.01) -> BaseGeometry | None:
+    """The area's water that no vessel reaches from its sea on ``world``'s grid, as polygons grown by a cell; ``None`` under ``share`` of its water.
+
+    A plan of one grid searches the water joined to the area's sea and
+    reports the rest. Each sub-area (or tile) plans on a grid of its own,
+    where a basin cut off from the whole area's sea could be the sea of its
+    own; taking this water out of every sub-area plans the same water as
+    one grid would.
+    """
+    cut_off = world.free & world.area_mask & ~world.sea
+    water = int(np.count_nonzero(world.free & world.area_mask))
+    if water == 0 or np.count_nonzero(cut_off) <= share * water:
+        return None
+    polys = [
+        shapely.geometry.shape(geom)
+        for geom, _ in rasterio.features.shapes(cut_off.astype(np.uint8), mask=cut_off, transform=world.spec.transform, connectivity=4)
+    ]
+    # Grown by a cell: the cut-off water's cells are a cell of land or more from the sea's (4-connected
+    # components), and the finer grid of a plan finds the strips of water inside the coarse land cells
+    # along that coast, which are cut off too.
+    return shapely.union_all(polys).buffer(world.spec.resolution)
+
+
+def cut_off_m2(world: GridWorld) -> float:
+    """Water of the area cut off from its sea on ``world``'s grid, square metres."""
+    water, reach = world.water_cells
+    return (water - reach) * world.spec.cell_area_m2
+
+
+def without(parts: Sequence[BaseGeometry], cut_off: BaseGeometry | None) -> list[BaseGeometry]:
+    """The parts less the cut-off water (unchanged without any)."""
+    if cut_off is None or cut_off.is_empty:
+        return list(parts)
+    return [shapely.make_valid(p.difference(cut_off)) for p in parts]
 
 
 def reweighted(

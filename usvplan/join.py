@@ -5,15 +5,16 @@ its own, in parallel); the vehicle then sails the tiles one after the
 other. A tile's route may be sailed either way (a search route searches
 the same water backwards, and keeps the same clearance), so the order and
 directions are a generalised TSP path over the tiles' ends from the launch
-position (straight-line costs). Each transit is the
-shortest way through the safe water of the whole area's coarse grid, and
-its clearance is measured on the chart's own geometry.
+position (straight-line costs). Each transit is the shortest way through
+the safe water of a grid the caller provides (:func:`transit_in`; the
+planner loads one at the asked resolution round the two ends), and its
+clearance is measured on the chart's own geometry.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -86,29 +87,72 @@ def tour_of_tiles(routes: Sequence[Points], start: XY | None) -> list[tuple[int,
     return [(tiles[c], v == 1) for c, v in tour.order]
 
 
-def join_routes(routes: Sequence[Points], world: GridWorld, start: XY | None = None) -> JoinedRoute:
-    """Join the tiles' routes (metres, one local CRS) through the safe water of ``world`` (the whole area's grid)."""
+def transit_in(world: GridWorld, a: XY, b: XY) -> tuple[Points | None, float]:
+    """The shortest way from ``a`` to ``b`` through the safe water of ``world``, and its clearance to the chart's obstacles.
+
+    An end in a cell that is not safe on this grid (a coarser one than its
+    route's) is joined straight to the nearest safe cell. ``None`` (and the
+    straight line's clearance) when the grid has no way.
+    """
+    grid = FollowGrid(world.spec, world.safe, edge_band_m=world.safety_m)
+    a2, b2 = nearest_free(grid, a), nearest_free(grid, b)
+    way = PathFinder(grid).path(a2, b2) if a2 is not None and b2 is not None else None
+    if way is None or len(way) < 2:
+        straight = np.array([a, b], dtype=np.float64)
+        return None, clearance(straight, world.obstacles, None, world.spec).min_m
+    line = np.vstack([[a], np.asarray(way, dtype=np.float64), [b]])
+    keep = np.ones(len(line), dtype=bool)
+    keep[1:] = np.any(np.diff(line, axis=0) != 0, axis=1)
+    line = line[keep]
+    return line, clearance(line, world.obstacles, None, world.spec).min_m
+
+
+#: Farthest an end is moved to the nearest safe cell, in cells.
+SNAP_CELLS = 8
+
+
+def nearest_free(grid: FollowGrid, p: XY) -> XY | None:
+    """``p`` when its cell is free, else the centre of the nearest free cell within :data:`SNAP_CELLS`; ``None`` if none."""
+    if grid.free_at(*p):
+        return p
+    spec = grid.spec
+    rr, cc = spec.rowcol(np.array([p[0]]), np.array([p[1]]))
+    r, c = int(rr[0]), int(cc[0])
+    lo_r, lo_c = max(r - SNAP_CELLS, 0), max(c - SNAP_CELLS, 0)
+    window = grid.mask[lo_r : max(r + SNAP_CELLS + 1, 0), lo_c : max(c + SNAP_CELLS + 1, 0)]
+    rows, cols = np.nonzero(window)
+    if not len(rows):
+        return None
+    x, y = spec.xy(rows + lo_r, cols + lo_c)
+    k = int(np.argmin((x - p[0]) ** 2 + (y - p[1]) ** 2))
+    return float(x[k]), float(y[k])
+
+
+#: How a transit between two points is found: its way (``None`` for none) and that way's clearance, metres.
+Transit = Callable[[XY, XY], tuple[Points | None, float]]
+
+
+def join_routes(routes: Sequence[Points], transit: Transit, start: XY | None = None) -> JoinedRoute:
+    """Join the tiles' routes (metres, one local CRS), each transit found by ``transit`` (for instance :func:`transit_in`)."""
     tour = tour_of_tiles(routes, start)
-    finder = PathFinder(FollowGrid(world.spec, world.safe, edge_band_m=world.safety_m))
     pieces: list[Points] = []
     joins: list[Points] = []
+    gaps: list[float] = []
     straight = 0
     for k, back in tour:
         r = np.asarray(routes[k], dtype=np.float64)
         r = r[::-1] if back else r
         if pieces:
             a, b = pieces[-1][-1], r[0]
-            way = finder.path((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
-            if way is None or len(way) < 2:
+            way, gap = transit((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
+            if way is None:
                 way = np.vstack([a, b])
                 straight += 1
-            way = np.asarray(way, dtype=np.float64)
-            way[0], way[-1] = a, b
             joins.append(way)
+            gaps.append(gap)
             pieces.append(way[1:-1])
         pieces.append(r)
     points = np.concatenate(pieces) if pieces else np.zeros((0, 2))
-    gaps = [clearance(j, world.obstacles, None, world.spec).min_m for j in joins]
     return JoinedRoute(
         points=points,
         order=tuple(k for k, _ in tour),

@@ -19,6 +19,7 @@ from shapely.geometry.base import BaseGeometry
 
 from usvplan import __version__
 from usvplan.crs import WGS84, to_crs, transformer
+from usvplan.fleet import cut_off_m2
 from usvplan.geometry import Points
 from usvplan.io.fleet_plan import FleetResult
 from usvplan.io.geojson import STYLE, dumps, feature_collection
@@ -62,6 +63,7 @@ class FleetFigures:
     imbalance: float | None
     union_coverage_pct: float | None
     union_water_km2: float | None
+    unreachable_water_km2: float | None
     total_length_km: float | None
     split_rounds: int
     first_imbalance: float | None
@@ -104,6 +106,7 @@ def fleet_report(result: FleetResult, runtime_s: float) -> FleetReport:
         imbalance=rounded(result.imbalance, 3),
         union_coverage_pct=rounded(result.union.percent, 2),
         union_water_km2=rounded(result.union.water_m2 / 1e6, 3),
+        unreachable_water_km2=rounded(cut_off_m2(result.split_world.world) / 1e6, 3),
         total_length_km=rounded(sum(o.mission.metrics.length_m for o in result.outcomes) / 1000.0, 3),
         split_rounds=result.rounds,
         first_imbalance=rounded(result.first_imbalance, 3),
@@ -143,7 +146,8 @@ def write_fleet_report_md(path: str | os.PathLike[str], report: FleetReport) -> 
         "",
         f"{f.vehicles} vehicles; the last one done after **{f.completion_h:.2f} h**; imbalance (longest / shortest) "
         f"**{f.imbalance:.3f}**; the routes together cover **{f.union_coverage_pct:.2f} %** of "
-        f"{f.union_water_km2:.3f} km2 of reachable water; {f.total_length_km:.1f} km sailed in all.",
+        f"{f.union_water_km2:.3f} km2 of reachable water ({f.unreachable_water_km2:.3f} km2 of the area's water is cut off "
+        f"from its sea and left out); {f.total_length_km:.1f} km sailed in all.",
         "",
         f"Split: {f.split_rounds} round(s), imbalance by round {', '.join(f'{h:.3f}' for h in f.imbalance_by_round if h is not None)}; "
         f"the plan of the earliest completion kept; cuts along lanes at "

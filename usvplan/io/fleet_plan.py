@@ -40,6 +40,8 @@ from usvplan.fleet import (
     frame_of,
     reweighted,
     split_water,
+    unreachable_water,
+    without,
 )
 from usvplan.geometry import XY
 from usvplan.grid.spec import grid_spec_for
@@ -232,7 +234,7 @@ def _starts_local(job: FleetJob, split: LoadedWorld) -> list[XY | None]:
 def _split(job: FleetJob, split: LoadedWorld, water: Any, weights: list[float], frame: Any, cost: Any = None) -> list[BaseGeometry]:
     """The sub-areas, each given to the vehicle of its weight whose launch position is nearest."""
     w = split.world
-    parts = split_water(water, w.spec, split.area_local, weights, frame, cost=cost)
+    parts = without(split_water(water, w.spec, split.area_local, weights, frame, cost=cost), unreachable_water(w))
     order = assigned(parts, weights, [s if v.start_lonlat is not None else None for v, s in zip(job.vehicles, _starts_local(job, split))])
     return [parts[k] for k in order]
 

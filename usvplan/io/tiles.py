@@ -1,13 +1,15 @@
 """An area beyond one grid: planned in tiles, in parallel, joined into one route, and written.
 
 When the area's grid at the asked resolution would exceed ``--max-cells``
-(or with ``--tile-km``), the area is cut into tiles of equal water
-(:func:`usvplan.fleet.split_water`, cuts along the lanes on the lane
-lattice), each small enough for the budget; each tile is a plan of its own
+(or with ``--tile-km``), the area is cut into tiles of equal area
+(:func:`usvplan.fleet.split_water` on the area's cells, cuts along the
+lanes on the lane lattice), as many as make every tile's grid fit the
+budget; each tile is a plan of its own
 (:mod:`usvplan.io.tasks`, here, in a pool or on Dask), written into
 ``DIR/tile-NN`` as soon as it is back and then let go, so the parent holds
 one tile at a time. The tiles' routes are joined by
-:func:`usvplan.join.join_routes` on the whole area's coarse grid, and the
+:func:`usvplan.join.join_routes`, each transit found on a grid at the asked
+resolution round its two ends, and the
 whole route is written in ``DIR`` (``route.geojson``, ``route.gpx``,
 ``report.json``, ``report.md``, ``map.png``).
 
@@ -29,24 +31,39 @@ from typing import Any
 
 import numpy as np
 from shapely.geometry import LineString
+from shapely.geometry.base import BaseGeometry
 
 from usvplan import __version__
 from usvplan.crs import WGS84, to_crs, transformer
-from usvplan.errors import GridTooLargeError
-from usvplan.fleet import frame_of, split_water
+from usvplan.errors import GridTooLargeError, UsvplanError
+from usvplan.fleet import (
+    SplitFrame,
+    cut_off_m2,
+    frame_of,
+    split_water,
+    unreachable_water,
+    without,
+)
 from usvplan.geometry import XY, Points
 from usvplan.grid.spec import grid_spec_for
 from usvplan.io.fleet_files import write_parts_map
 from usvplan.io.fleet_plan import split_world_for
 from usvplan.io.geojson import STYLE, dumps, feature_collection
 from usvplan.io.gpx import GpxPlan, write_gpx
-from usvplan.io.inputs import LoadedWorld, WorldRequest, local_crs_for, read_area_of
+from usvplan.io.inputs import (
+    LoadedWorld,
+    WorldRequest,
+    load_world,
+    local_crs_for,
+    read_area_of,
+)
 from usvplan.io.tasks import PlanOutcome, PlanTask, TaskFailed, each_outcome
 from usvplan.io.vector import AreaInput
-from usvplan.join import JoinedRoute, join_routes
+from usvplan.join import JoinedRoute, join_routes, transit_in
 from usvplan.mission import MissionParams
 from usvplan.report import rounded
 from usvplan.sweep.frame import min_width_bearing
+from usvplan.world import GridWorld
 
 #: Share of the cell budget a tile aims for: its grid has a margin, and a tile of much land has a larger box than its water.
 TILE_SHARE = 0.5
@@ -106,17 +123,32 @@ def tile_count(req: WorldRequest, tile_km: float | None) -> int:
     return max(n, 1)
 
 
+def tiles_within_budget(split: LoadedWorld, req: WorldRequest, count: int, frame: SplitFrame) -> list[BaseGeometry]:
+    """The area cut into ``count`` tiles of equal area, or more until every tile's grid is within the budget.
+
+    Tiles share the area, not its water: a grid is as large as its tile's
+    box, land and all.
+    """
+    w = split.world
+    for n in range(count, MAX_TILES + 1):
+        parts = split_water(w.area_mask, w.spec, split.area_local, [1.0] * n, frame)
+        cells = [grid_spec_for(p, dataclasses.replace(req.grid, max_cells=2**62), split.crs).cells for p in parts]
+        if max(cells) <= req.grid.max_cells:
+            # A tile with none of the sea's water (all land, or water cut off from the area's sea) has nothing to search.
+            kept = without(parts, unreachable_water(w))
+            return [p for p in kept if not p.is_empty and (w.spec.rasterize(p) & w.navigable).any()]
+    raise GridTooLargeError(max(cells), req.grid.max_cells, req.grid.resolution_m, req.grid.resolution_m * 2)
+
+
 def plan_tiled(
     req: WorldRequest, params: MissionParams, count: int, on_tile: Callable[[PlanOutcome], None],
     unknown: Any = None, start_lonlat: XY | None = None, jobs: int = 1, scheduler: str | None = None,
 ) -> TiledResult:
     """Cut the area into ``count`` tiles, plan them (``on_tile`` writes each as it comes), join their routes."""
     split = split_world_for(req)
-    w = split.world
     s = params.sweep
     bearing = min_width_bearing(split.area_local, s.spacing_m) if s.angle_deg is None else s.angle_deg + s.grid_north_deg
-    parts = split_water(w.navigable & w.area_mask, w.spec, split.area_local, [1.0] * count,
-                        frame_of(split.area_local, bearing, s.spacing_m))
+    parts = tiles_within_budget(split, req, count, frame_of(split.area_local, bearing, s.spacing_m))
     crs_text = split.crs.to_wkt()
     tasks = []
     for k, part in enumerate(parts, start=1):
@@ -134,8 +166,40 @@ def plan_tiled(
     if start_lonlat is not None:
         p = transformer(WGS84, split.crs).transform(*start_lonlat)
         start_xy = (float(p[0]), float(p[1]))
-    joined = join_routes([t.route for t in tiles], w, start_xy)
+    joined = join_routes([t.route for t in tiles], lambda a, b: _transit(req, split, a, b), start_xy)
     return TiledResult(split, tuple(parts), tuple(tiles), joined, params)
+
+
+#: Windows round a transit's two ends tried in turn: (at least, metres; times the ends' distance).
+TRANSIT_WINDOWS = ((2000.0, 0.5), (10000.0, 1.5), (30000.0, 3.0))
+
+
+def _transit(req: WorldRequest, split: LoadedWorld, a: XY, b: XY) -> tuple[Points | None, float]:
+    """A transit between tiles: on a grid at the asked resolution round its two ends (coarser where that is over
+    the budget), wider if it finds no way, and last on the whole area's coarse grid from the safe cells nearest the ends."""
+    d = math.hypot(b[0] - a[0], b[1] - a[1])
+    for least, times in TRANSIT_WINDOWS:
+        around = LineString([a, b]).buffer(max(least, times * d), cap_style="square")
+        world = _window_world(req, split, around)
+        if world is not None:
+            way, gap = transit_in(world, a, b)
+            if way is not None:
+                return way, gap
+    # Last, the whole area's coarse grid (its ends moved to the nearest safe cells); else the straight line, measured.
+    return transit_in(split.world, a, b)
+
+
+def _window_world(req: WorldRequest, split: LoadedWorld, around: BaseGeometry) -> GridWorld | None:
+    """The world of the charts over ``around`` at the asked resolution, or as fine as the budget allows; ``None`` if it cannot be built."""
+    sub = AreaInput(source=f"{split.area_input.source} [transit]", geometry=to_crs(around, split.crs, WGS84), crs=WGS84)
+    grid = req.grid
+    cells = grid_spec_for(around, dataclasses.replace(grid, max_cells=2**62), split.crs).cells
+    if cells > grid.max_cells:
+        grid = dataclasses.replace(grid, resolution_m=grid.resolution_m * math.ceil(math.sqrt(cells / grid.max_cells)))
+    try:
+        return load_world(dataclasses.replace(req, area_given=sub, crs=split.crs.to_wkt(), grid=grid), widen=False).world
+    except UsvplanError:
+        return None
 
 
 def tiled_warnings(r: TiledResult) -> tuple[str, ...]:
@@ -166,7 +230,8 @@ def tiled_report(r: TiledResult, runtime_s: float) -> dict[str, Any]:
             "clearance_min_m": rounded(r.clearance_m) if math.isfinite(r.clearance_m) else None,
         },
         "coverage": {"percent": rounded(r.coverage_pct, 2), "water_m2": rounded(sum(t.water_m2 for t in r.tiles)),
-                     "covered_m2": rounded(sum(t.covered_m2 for t in r.tiles)), "kind": "lower bound: each tile's route over its own water"},
+                     "covered_m2": rounded(sum(t.covered_m2 for t in r.tiles)), "kind": "lower bound: each tile's route over its own water",
+                     "unreachable_water_m2": rounded(cut_off_m2(r.split_world.world))},
         "tiles": [{"name": t.name, "area_m2": rounded(t.area_m2), "length_m": rounded(t.length_m), "water_m2": rounded(t.water_m2),
                    "coverage_pct": rounded(100 * t.covered_m2 / t.water_m2 if t.water_m2 else 100.0, 2),
                    "clearance_m": rounded(t.clearance_m) if math.isfinite(t.clearance_m) else None}
