@@ -159,7 +159,8 @@ def run_tiled(job: TileJob, out: TiledOutput, say: Messages) -> None:
         result = plan_tiled(job.request, job.params, count, write_tile, job.unknown, job.start_lonlat, job.jobs, job.scheduler)
     report = tiled_report(result, time.perf_counter() - t0)
     with joined.transaction():
-        write_tiled(out.folder, joined, result, report, out.gpx.max_route_points)
+        write_tiled(out.folder, joined, result, report, out.gpx.max_route_points,
+                    draw_map="map" in out.files(out.folder).formats)
     for w in report["warnings"]:
         say.warn(w)
     p = report["path"]

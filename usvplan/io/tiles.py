@@ -242,7 +242,9 @@ def tiled_report(r: TiledResult, runtime_s: float) -> dict[str, Any]:
     }
 
 
-def write_tiled(folder: Any, outputs: Any, r: TiledResult, report: dict[str, Any], max_route_points: int) -> list[str]:
+def write_tiled(
+    folder: Any, outputs: Any, r: TiledResult, report: dict[str, Any], max_route_points: int, draw_map: bool = True
+) -> list[str]:
     """The joined plan's files in ``folder`` (staged in ``outputs``); their names."""
     crs = r.split_world.crs
     to_ll = transformer(crs, WGS84)
@@ -256,11 +258,12 @@ def write_tiled(folder: Any, outputs: Any, r: TiledResult, report: dict[str, Any
         feats.append((LineString(np.column_stack([jl, jt])), {"kind": "join", "length_m": rounded(float(np.hypot(*np.diff(j, axis=0).T).sum()))}))
     if len(route_ll) >= 2:
         feats.append((LineString(route_ll), {"kind": "route", "name": "search route", "length_m": report["path"]["length_m"], **STYLE["route"]}))
-    names = ["route.geojson", "route.gpx", "report.json", "report.md", "map.png"]
-    labels = [f"{t.name}: {t.length_m / 1000:.0f} km, {100 * t.covered_m2 / t.water_m2 if t.water_m2 else 100:.1f} %" for t in r.tiles]
-    write_parts_map(outputs.stage(folder / "map.png"), r.split_world.world, list(r.parts), [t.route for t in r.tiles], labels,
-                    f"{os.path.basename(r.split_world.area_input.source)}: {len(r.tiles)} tiles, route "
-                    f"{r.joined.length_m / 1000:.0f} km, coverage >= {r.coverage_pct:.2f} %", joins=r.joined.joins)
+    names = ["route.geojson", "route.gpx", "report.json", "report.md"] + (["map.png"] if draw_map else [])
+    if draw_map:
+        labels = [f"{t.name}: {t.length_m / 1000:.0f} km, {100 * t.covered_m2 / t.water_m2 if t.water_m2 else 100:.1f} %" for t in r.tiles]
+        write_parts_map(outputs.stage(folder / "map.png"), r.split_world.world, list(r.parts), [t.route for t in r.tiles], labels,
+                        f"{os.path.basename(r.split_world.area_input.source)}: {len(r.tiles)} tiles, route "
+                        f"{r.joined.length_m / 1000:.0f} km, coverage >= {r.coverage_pct:.2f} %", joins=r.joined.joins)
     with open(outputs.stage(folder / "route.geojson"), "w", encoding="utf-8", newline="\n") as fh:
         fh.write(dumps(feature_collection(feats)))
     write_gpx(outputs.stage(folder / "route.gpx"), GpxPlan(
