@@ -12,8 +12,8 @@ from shapely.ops import unary_union
 from tests.conftest import WorldFactory
 from usvplan.errors import ParameterError, PlanningError
 from usvplan.fleet import (
-    assigned,
     FleetVehicle,
+    assigned,
     check_fleet,
     effort_rate_m2_h,
     frame_of,
