@@ -169,7 +169,7 @@ def _written(
         say.warn(f"area {d}")
         return summary_row(a.name, "failed", None, str(d))
     folder = files.folder / a.name  # type: ignore[operator]
-    own = dataclasses.replace(files, folder=folder, geojson=None)
+    own = files.inside(folder)
     write_plan(outputs, own.targets(outputs), own, d.mission, d.info, GpxOptions(), runtime_s=d.seconds)
     m = d.mission
     return summary_row(a.name, "planned", AreaFigures(m.metrics.length_m, m.metrics.duration_s, m.coverage.percent, len(d.info.warnings)), None)

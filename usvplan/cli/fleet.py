@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,7 +27,7 @@ from usvplan.io.fleet_files import (
     write_fleet_report,
     write_fleet_report_md,
 )
-from usvplan.io.fleet_plan import FleetJob, FleetResult, plan_fleet
+from usvplan.io.fleet_plan import FleetJob, FleetResult, plan_fleet, split_world_for
 from usvplan.io.inputs import WorldRequest
 from usvplan.io.plan_files import GpxOptions, PlanFiles, write_plan
 from usvplan.io.tasks import PlanOutcome
@@ -81,9 +81,8 @@ class FleetOutput:
     """Where and how a fleet's files are written."""
 
     folder: Path
-    formats: tuple[str, ...]
+    files: PlanFiles
     gpx: GpxOptions
-    files: Callable[[Path], PlanFiles]
     overwrite: bool
 
 
@@ -91,9 +90,9 @@ def run_fleet(job: FleetJob, out: FleetOutput, say: Messages) -> None:
     """Plan the fleet, write its files, print what it did."""
     t0 = time.perf_counter()
     outputs = OutputSet(overwrite=out.overwrite, create_dirs=True)
-    targets = {v.name: out.files(out.folder / v.name).targets(outputs) for v in job.vehicles}
+    targets = {v.name: out.files.inside(out.folder / v.name).targets(outputs) for v in job.vehicles}
     own = {name: outputs.check(out.folder / name) for name in ("fleet.geojson", "report.json", "report.md")}
-    if "map" in out.formats:
+    if "map" in out.files.formats:
         own["map.png"] = outputs.check(out.folder / "map.png")
     prepare_builtin(job.requests[0].charts, say)
     with say.status(f"planning {len(job.vehicles)} sub-areas"):
@@ -101,7 +100,7 @@ def run_fleet(job: FleetJob, out: FleetOutput, say: Messages) -> None:
     for o in result.outcomes:
         for line in o.info.warnings:
             say.warn(f"{o.name}: {line}")
-        write_plan(outputs, targets[o.name], out.files(out.folder / o.name), o.mission, o.info, out.gpx,
+        write_plan(outputs, targets[o.name], out.files.inside(out.folder / o.name), o.mission, o.info, out.gpx,
                    runtime_s=o.seconds)
     report = fleet_report(result, time.perf_counter() - t0)
     with outputs.transaction():
@@ -140,27 +139,28 @@ class TiledOutput:
 
     folder: Path
     outputs: OutputSet
-    files: Callable[[Path], PlanFiles]
+    files: PlanFiles
     gpx: GpxOptions
 
 
 def run_tiled(job: TileJob, out: TiledOutput, say: Messages) -> None:
     """Plan the area in tiles, write each tile's folder as it comes and the joined route; print what it did."""
     t0 = time.perf_counter()
-    count = tile_count(job.request, job.tile_km)
+    split = split_world_for(job.request)
+    count = tile_count(split, job.request, job.tile_km)
     say.info(f"planning the area in {count} tiles (the grid at {job.request.grid.resolution_m:g} m is over --max-cells, or --tile-km)")
     joined = out.outputs
 
     def write_tile(o: PlanOutcome) -> None:
-        files = out.files(out.folder / o.name)
+        files = out.files.inside(out.folder / o.name)
         write_plan(joined, files.targets(joined), files, o.mission, o.info, out.gpx, runtime_s=o.seconds)
 
     with say.status(f"planning {count} tiles"):
-        result = plan_tiled(job.request, job.params, count, write_tile, job.unknown, job.start_lonlat, job.jobs, job.scheduler)
+        result = plan_tiled(split, job.request, job.params, count, write_tile, job.unknown, job.start_lonlat, job.jobs, job.scheduler)
     report = tiled_report(result, time.perf_counter() - t0)
     with joined.transaction():
         write_tiled(out.folder, joined, result, report, out.gpx.max_route_points,
-                    draw_map="map" in out.files(out.folder).formats)
+                    draw_map="map" in out.files.formats)
     for w in report["warnings"]:
         say.warn(w)
     p = report["path"]

@@ -233,10 +233,7 @@ def _fleet_output(out: Path | None, output: str | None, files: PlanFiles, gpx: G
         raise ParameterError("vehicles", "writes a folder per vehicle and the fleet's files: give --out DIR")
     if output is not None:
         raise ParameterError("output", "writes one plan's GeoJSON; a fleet's is fleet.geojson in --out DIR")
-    return FleetOutput(
-        folder=out, formats=files.formats, gpx=gpx, overwrite=overwrite,
-        files=lambda folder: dataclasses.replace(files, folder=folder, geojson=None),
-    )
+    return FleetOutput(folder=out, files=files, gpx=gpx, overwrite=overwrite)
 
 
 def mission_params(
@@ -297,7 +294,7 @@ def _tiled_output(files: PlanFiles | None, gpx: GpxOptions | None, outputs: Outp
     """Where a tiled plan goes: ``--out DIR`` (its tiles' folders in it)."""
     if files is None or files.folder is None or gpx is None or outputs is None:
         raise ParameterError("tile_km", "writes a folder per tile and the joined route: give --out DIR")
-    return TiledOutput(files.folder, outputs, lambda folder: dataclasses.replace(files, folder=folder, geojson=None), gpx)
+    return TiledOutput(files.folder, outputs, files, gpx)
 
 
 def check_percent(value: float | None) -> None:

@@ -8,6 +8,7 @@ lines mark every cell they touch.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -131,8 +132,21 @@ def grid_spec_for(area: BaseGeometry, params: GridParams, crs: CRS) -> GridSpec:
     res = params.resolution_m
     spec = _spec(area.bounds, res, params.margin_m, crs)
     if spec.cells > params.max_cells:
-        raise GridTooLargeError(spec.cells, params.max_cells, res, _fitting_resolution(area, params, crs))
+        raise GridTooLargeError(spec.cells, params.max_cells, res, fitting_resolution(area, params, crs))
     return spec
+
+
+def cells_for(area: BaseGeometry, params: GridParams, crs: CRS) -> int:
+    """Cells the grid covering ``area`` plus the margin would have, whatever the budget."""
+    return _spec(area.bounds, params.resolution_m, params.margin_m, crs).cells
+
+
+def coarser_to_fit(area: BaseGeometry, params: GridParams, crs: CRS, cells: int) -> GridParams:
+    """``params`` with the resolution a whole multiple coarser, so the grid over ``area`` has at most ``cells`` cells."""
+    n = cells_for(area, params, crs)
+    if n <= cells:
+        return params
+    return dataclasses.replace(params, resolution_m=params.resolution_m * math.ceil(math.sqrt(n / cells)))
 
 
 def _spec(bounds: tuple[float, float, float, float], res: float, margin: float, crs: CRS) -> GridSpec:
@@ -146,7 +160,7 @@ def _spec(bounds: tuple[float, float, float, float], res: float, margin: float, 
     return GridSpec(west=west, north=north, resolution=res, rows=rows, cols=cols, crs=crs)
 
 
-def _fitting_resolution(area: BaseGeometry, params: GridParams, crs: CRS) -> float:
+def fitting_resolution(area: BaseGeometry, params: GridParams, crs: CRS) -> float:
     """The smallest 'round' resolution (1, 2, 2.5, 5 x 10^k m) whose grid fits the budget."""
     w = area.bounds[2] - area.bounds[0] + 2 * params.margin_m
     h = area.bounds[3] - area.bounds[1] + 2 * params.margin_m

@@ -24,15 +24,16 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.coverage import sweep_width
 from usvplan.crs import WGS84, grid_bearing_of_true_north, to_crs, transformer
 from usvplan.fleet import (
     FleetVehicle,
+    SplitFrame,
     UnionCoverage,
     assigned,
     effort_rate_m2_h,
@@ -43,8 +44,8 @@ from usvplan.fleet import (
     unreachable_water,
     without,
 )
-from usvplan.geometry import XY
-from usvplan.grid.spec import grid_spec_for
+from usvplan.geometry import XY, Mask
+from usvplan.grid.spec import coarser_to_fit
 from usvplan.io.inputs import (
     LoadedWorld,
     WorldRequest,
@@ -55,6 +56,7 @@ from usvplan.io.inputs import (
 from usvplan.io.tasks import PlanOutcome, PlanTask, run_tasks
 from usvplan.io.vector import AreaInput
 from usvplan.mission import MissionParams
+from usvplan.sweep.base import SweepParams
 from usvplan.sweep.frame import min_width_bearing
 
 #: Cells of the coarse grid the split is made on.
@@ -164,20 +166,19 @@ def split_world_for(req: WorldRequest) -> LoadedWorld:
     """The whole area's world on a grid of at most :data:`SPLIT_CELLS` cells, in the CRS every sub-area plans in."""
     area_input = read_area_of(req)
     crs = local_crs_for(area_input, req.crs)
-    cells = grid_spec_for(area_input.to(crs), dataclasses.replace(req.grid, max_cells=2**62), crs).cells
-    res = req.grid.resolution_m * max(1.0, math.ceil(math.sqrt(cells / SPLIT_CELLS)))
-    coarse = dataclasses.replace(
-        req, area_given=area_input, crs=crs.to_wkt(), grid=dataclasses.replace(req.grid, resolution_m=res, max_cells=4 * SPLIT_CELLS)
-    )
-    return load_world(coarse)
+    grid = dataclasses.replace(coarser_to_fit(area_input.to(crs), req.grid, crs, SPLIT_CELLS), max_cells=4 * SPLIT_CELLS)
+    return load_world(dataclasses.replace(req, area_given=area_input, crs=crs.to_wkt(), grid=grid))
 
 
-def plan_fleet(job: FleetJob) -> FleetResult:
-    """Split the area, plan every sub-area, rebalance while out of balance, measure the union."""
-    split = split_world_for(job.requests[0])
-    w = split.world
-    water = w.navigable & w.area_mask
-    sweeps = [p.sweep for p in job.params]
+def sub_request(req: WorldRequest, split: LoadedWorld, part: BaseGeometry, label: str) -> WorldRequest:
+    """``req`` for a piece of the area (metres, the area's CRS): planned in that CRS, named ``area [label]``."""
+    sub = AreaInput(source=f"{split.area_input.source} [{label}]", geometry=to_crs(part, split.crs, WGS84), crs=WGS84)
+    return dataclasses.replace(req, area_given=sub, crs=split.crs.to_wkt())
+
+
+def cut_frame(split: LoadedWorld, sweeps: Sequence[SweepParams]) -> SplitFrame:
+    """The frame of the cuts: ``--angle`` (true, turned to the grid at the area's centroid) or the fewest lanes over
+    the area; on the lane lattice when every sweep has the same spacing."""
     spacings = {s.spacing_m for s in sweeps}
     lattice = spacings.pop() if len(spacings) == 1 else None
     if sweeps[0].angle_deg is not None:
@@ -185,7 +186,15 @@ def plan_fleet(job: FleetJob) -> FleetResult:
         bearing = sweeps[0].angle_deg + grid_bearing_of_true_north(split.crs, c.x, c.y)
     else:
         bearing = min_width_bearing(split.area_local, min(s.spacing_m for s in sweeps))
-    frame = frame_of(split.area_local, bearing, lattice)
+    return frame_of(split.area_local, bearing, lattice)
+
+
+def plan_fleet(job: FleetJob) -> FleetResult:
+    """Split the area, plan every sub-area, rebalance while out of balance, measure the union."""
+    split = split_world_for(job.requests[0])
+    w = split.world
+    water = w.navigable & w.area_mask
+    frame = cut_frame(split, [p.sweep for p in job.params])
     weights = [effort_rate_m2_h(v, sweep_width(p.footprint, p.sensor.range_m, p.sweep_width_m)) for v, p in zip(job.vehicles, job.params)]
     cost = np.ones(w.spec.shape)
     parts = _split(job, split, water, weights, frame)
@@ -231,7 +240,9 @@ def _starts_local(job: FleetJob, split: LoadedWorld) -> list[XY | None]:
     return out
 
 
-def _split(job: FleetJob, split: LoadedWorld, water: Any, weights: list[float], frame: Any, cost: Any = None) -> list[BaseGeometry]:
+def _split(
+    job: FleetJob, split: LoadedWorld, water: Mask, weights: list[float], frame: SplitFrame, cost: npt.NDArray[np.float64] | None = None
+) -> list[BaseGeometry]:
     """The sub-areas, each given to the vehicle of its weight whose launch position is nearest."""
     w = split.world
     parts = without(split_water(water, w.spec, split.area_local, weights, frame, cost=cost), unreachable_water(w))
@@ -241,9 +252,8 @@ def _split(job: FleetJob, split: LoadedWorld, water: Any, weights: list[float], 
 
 def _plan_parts(job: FleetJob, split: LoadedWorld, parts: Sequence[BaseGeometry]) -> list[PlanOutcome]:
     """Every vehicle's sub-area planned, in the area's CRS."""
-    crs_text = split.crs.to_wkt()
-    tasks = []
-    for v, req, params, part in zip(job.vehicles, job.requests, job.params, parts):
-        sub = AreaInput(source=f"{split.area_input.source} [{v.name}]", geometry=to_crs(part, split.crs, WGS84), crs=WGS84)
-        tasks.append(PlanTask(v.name, dataclasses.replace(req, area_given=sub, crs=crs_text), params, job.unknown, v.start_lonlat or job.start_lonlat))
+    tasks = [
+        PlanTask(v.name, sub_request(req, split, part, v.name), params, job.unknown, v.start_lonlat or job.start_lonlat)
+        for v, req, params, part in zip(job.vehicles, job.requests, job.params, parts)
+    ]
     return run_tasks(tasks, job.jobs, job.scheduler)

@@ -11,6 +11,7 @@ figure that varies from run to run).
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import hashlib
 import json
@@ -247,6 +248,10 @@ class PlanFiles:
         if self.folder is None and self.geojson is None:
             # A pipeline's default: the GeoJSON on stdout, every message on stderr.
             object.__setattr__(self, "geojson", "-")
+
+    def inside(self, folder: Path) -> PlanFiles:
+        """The same files in ``folder`` and no GeoJSON elsewhere: one plan of several (a vehicle's, a tile's, an area's)."""
+        return dataclasses.replace(self, folder=folder, geojson=None)
 
     def targets(self, outputs: OutputSet) -> dict[str, Path]:
         """The output paths by role, each checked now, before any work (exists, writable).

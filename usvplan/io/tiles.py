@@ -27,6 +27,7 @@ import math
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -39,30 +40,26 @@ from usvplan.errors import GridTooLargeError, UsvplanError
 from usvplan.fleet import (
     SplitFrame,
     cut_off_m2,
-    frame_of,
     split_water,
     unreachable_water,
     without,
 )
 from usvplan.geometry import XY, Points
-from usvplan.grid.spec import grid_spec_for
+from usvplan.grid.spec import cells_for, coarser_to_fit, fitting_resolution
+from usvplan.io.atomic import OutputSet
 from usvplan.io.fleet_files import write_parts_map
-from usvplan.io.fleet_plan import split_world_for
+from usvplan.io.fleet_plan import cut_frame, sub_request
 from usvplan.io.geojson import STYLE, dumps, feature_collection
 from usvplan.io.gpx import GpxPlan, write_gpx
 from usvplan.io.inputs import (
     LoadedWorld,
     WorldRequest,
     load_world,
-    local_crs_for,
-    read_area_of,
 )
 from usvplan.io.tasks import PlanOutcome, PlanTask, TaskFailed, each_outcome
-from usvplan.io.vector import AreaInput
 from usvplan.join import JoinedRoute, join_routes, transit_in
 from usvplan.mission import MissionParams
 from usvplan.report import rounded
-from usvplan.sweep.frame import min_width_bearing
 from usvplan.world import GridWorld
 
 #: Share of the cell budget a tile aims for: its grid has a margin, and a tile of much land has a larger box than its water.
@@ -108,18 +105,16 @@ class TiledResult:
         return min([t.clearance_m for t in self.tiles] + [self.joined.join_clearance_m])
 
 
-def tile_count(req: WorldRequest, tile_km: float | None) -> int:
-    """Tiles the area needs: for the cell budget, and for ``tile_km`` when given; refused beyond :data:`MAX_TILES`."""
-    area_input = read_area_of(req)
-    crs = local_crs_for(area_input, req.crs)
-    area = area_input.to(crs)
-    spec = grid_spec_for(area, dataclasses.replace(req.grid, max_cells=2**62), crs)
-    n = math.ceil(spec.cells / (TILE_SHARE * req.grid.max_cells))
+def tile_count(split: LoadedWorld, req: WorldRequest, tile_km: float | None) -> int:
+    """Tiles the area of ``split`` needs at ``req``'s resolution: for the cell budget, and for ``tile_km`` when given;
+    refused beyond :data:`MAX_TILES`."""
+    area = split.area_local
+    cells = cells_for(area, req.grid, split.crs)
+    n = math.ceil(cells / (TILE_SHARE * req.grid.max_cells))
     if tile_km is not None:
         n = max(n, math.ceil(area.area / (tile_km * 1000.0) ** 2))
     if n > MAX_TILES:
-        raise GridTooLargeError(spec.cells, req.grid.max_cells, req.grid.resolution_m,
-                                req.grid.resolution_m * math.ceil(math.sqrt(spec.cells / req.grid.max_cells) * 10) / 10)
+        raise GridTooLargeError(cells, req.grid.max_cells, req.grid.resolution_m, fitting_resolution(area, req.grid, split.crs))
     return max(n, 1)
 
 
@@ -132,7 +127,7 @@ def tiles_within_budget(split: LoadedWorld, req: WorldRequest, count: int, frame
     w = split.world
     for n in range(count, MAX_TILES + 1):
         parts = split_water(w.area_mask, w.spec, split.area_local, [1.0] * n, frame)
-        cells = [grid_spec_for(p, dataclasses.replace(req.grid, max_cells=2**62), split.crs).cells for p in parts]
+        cells = [cells_for(p, req.grid, split.crs) for p in parts]
         if max(cells) <= req.grid.max_cells:
             # A tile with none of the sea's water (all land, or water cut off from the area's sea) has nothing to search.
             kept = without(parts, unreachable_water(w))
@@ -141,19 +136,16 @@ def tiles_within_budget(split: LoadedWorld, req: WorldRequest, count: int, frame
 
 
 def plan_tiled(
-    req: WorldRequest, params: MissionParams, count: int, on_tile: Callable[[PlanOutcome], None],
-    unknown: Any = None, start_lonlat: XY | None = None, jobs: int = 1, scheduler: str | None = None,
+    split: LoadedWorld, req: WorldRequest, params: MissionParams, count: int, on_tile: Callable[[PlanOutcome], None],
+    unknown: Path | None = None, start_lonlat: XY | None = None, jobs: int = 1, scheduler: str | None = None,
 ) -> TiledResult:
-    """Cut the area into ``count`` tiles, plan them (``on_tile`` writes each as it comes), join their routes."""
-    split = split_world_for(req)
-    s = params.sweep
-    bearing = min_width_bearing(split.area_local, s.spacing_m) if s.angle_deg is None else s.angle_deg + s.grid_north_deg
-    parts = tiles_within_budget(split, req, count, frame_of(split.area_local, bearing, s.spacing_m))
-    crs_text = split.crs.to_wkt()
-    tasks = []
-    for k, part in enumerate(parts, start=1):
-        sub = AreaInput(source=f"{split.area_input.source} [tile {k}]", geometry=to_crs(part, split.crs, WGS84), crs=WGS84)
-        tasks.append(PlanTask(f"tile-{k:02d}", dataclasses.replace(req, area_given=sub, crs=crs_text), params, unknown, start_lonlat))
+    """Cut the area of ``split`` (:func:`~usvplan.io.fleet_plan.split_world_for`) into ``count`` tiles or more, plan
+    them (``on_tile`` writes each as it comes), join their routes."""
+    parts = tiles_within_budget(split, req, count, cut_frame(split, [params.sweep]))
+    tasks = [
+        PlanTask(f"tile-{k:02d}", sub_request(req, split, part, f"tile {k}"), params, unknown, start_lonlat)
+        for k, part in enumerate(parts, start=1)
+    ]
     tiles = []
     for part, done in zip(parts, each_outcome(tasks, jobs, scheduler)):
         if isinstance(done, TaskFailed):
@@ -191,13 +183,9 @@ def _transit(req: WorldRequest, split: LoadedWorld, a: XY, b: XY) -> tuple[Point
 
 def _window_world(req: WorldRequest, split: LoadedWorld, around: BaseGeometry) -> GridWorld | None:
     """The world of the charts over ``around`` at the asked resolution, or as fine as the budget allows; ``None`` if it cannot be built."""
-    sub = AreaInput(source=f"{split.area_input.source} [transit]", geometry=to_crs(around, split.crs, WGS84), crs=WGS84)
-    grid = req.grid
-    cells = grid_spec_for(around, dataclasses.replace(grid, max_cells=2**62), split.crs).cells
-    if cells > grid.max_cells:
-        grid = dataclasses.replace(grid, resolution_m=grid.resolution_m * math.ceil(math.sqrt(cells / grid.max_cells)))
+    grid = coarser_to_fit(around, req.grid, split.crs, req.grid.max_cells)
     try:
-        return load_world(dataclasses.replace(req, area_given=sub, crs=split.crs.to_wkt(), grid=grid), widen=False).world
+        return load_world(dataclasses.replace(sub_request(req, split, around, "transit"), grid=grid), widen=False).world
     except UsvplanError:
         return None
 
@@ -243,7 +231,7 @@ def tiled_report(r: TiledResult, runtime_s: float) -> dict[str, Any]:
 
 
 def write_tiled(
-    folder: Any, outputs: Any, r: TiledResult, report: dict[str, Any], max_route_points: int, draw_map: bool = True
+    folder: Path, outputs: OutputSet, r: TiledResult, report: dict[str, Any], max_route_points: int, draw_map: bool = True
 ) -> list[str]:
     """The joined plan's files in ``folder`` (staged in ``outputs``); their names."""
     crs = r.split_world.crs
