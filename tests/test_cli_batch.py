@@ -52,6 +52,9 @@ def test_each_area_is_planned_as_plan_would_and_failures_are_reported(areas: Pat
     assert "no free water" in rows["on_land"]["error"]
     assert rows["bad_spacing"]["error"] == "attribute 'spacing' must be greater than 0, not -5"
     assert err.count("usvplan: error:") == 1 and "2 of 4 areas" in err
+    # Each planned area's own warnings are printed too, named by the area, as its report records them.
+    north = json.loads((out / "north_box" / "report.json").read_text())["warnings"]
+    assert north and all(f"usvplan: warning: area north_box: {w}" in err for w in north)
     # The first area alone through ``usvplan plan``, its attribute as the option: the same files.
     single = _areas(tmp_path / "one.geojson", _feature(BOX, name="north box"))
     assert main(["plan", str(single), "--out", str(tmp_path / "one"), "--spacing", "200", *OPTS]) == 0

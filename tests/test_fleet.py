@@ -15,10 +15,13 @@ from usvplan.fleet import (
     FleetVehicle,
     assigned,
     check_fleet,
+    cut_off_warnings,
     effort_rate_m2_h,
     frame_of,
     reweighted,
     split_water,
+    unreachable_water,
+    without,
 )
 
 
@@ -91,6 +94,21 @@ def test_vehicles_of_equal_weight_take_the_parts_nearest_their_launch() -> None:
     assert assigned(parts, [1, 2, 1], [(29.0, 5.0), (1.0, 5.0), (1.0, 5.0)]) == [2, 1, 0]
     assert assigned(parts, [1, 1, 1], [None, None, None]) == [0, 1, 2]
     assert assigned(parts, [1, 1, 1], [None, (25.0, 5.0), None]) in ([0, 2, 1], [1, 2, 0])
+
+
+def test_water_cut_off_from_the_sea_is_left_out_and_warned_of(tiny_world: WorldFactory) -> None:
+    # A closed ring of land round a lagoon of 40 x 40 m in a 200 x 100 m area.
+    area = box(0, 0, 200, 100)
+    ring = box(130, 20, 190, 80).difference(box(140, 30, 180, 70))
+    world = tiny_world(area, obstacles=[ring], resolution=2.0)
+    lagoon = unreachable_water(world)
+    assert lagoon is not None and lagoon.area == pytest.approx(40 * 40 + 4 * 40 * 2 + 4 * 4, rel=0.1)
+    parts = without([area], lagoon)
+    assert parts[0].area == pytest.approx(area.area - lagoon.area)
+    (line,) = cut_off_warnings(world)
+    assert "cut off from its sea" in line and "km2" in line
+    assert unreachable_water(tiny_world(area, resolution=2.0)) is None
+    assert cut_off_warnings(tiny_world(area, resolution=2.0)) == ()
 
 
 def test_no_water_to_share_is_a_planning_error(tiny_world: WorldFactory) -> None:

@@ -299,6 +299,16 @@ def cut_off_m2(world: GridWorld) -> float:
     return (water - reach) * world.spec.cell_area_m2
 
 
+def cut_off_warnings(world: GridWorld, share: float = 0.01) -> tuple[str, ...]:
+    """A warning when more than ``share`` of the area's water is cut off from its sea (and left out of every sub-area)."""
+    water = world.water_cells[0] * world.spec.cell_area_m2
+    lost = cut_off_m2(world)
+    if water <= 0 or lost <= share * water:
+        return ()
+    return (f"{lost / 1e6:.3f} km2 ({100 * lost / water:.1f} %) of the area's water is cut off from its sea on the "
+            "chart(s) and not searched",)
+
+
 def without(parts: Sequence[BaseGeometry], cut_off: BaseGeometry | None) -> list[BaseGeometry]:
     """The parts less the cut-off water (unchanged without any)."""
     if cut_off is None or cut_off.is_empty:

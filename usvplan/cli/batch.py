@@ -171,6 +171,8 @@ def _written(
     folder = files.folder / a.name  # type: ignore[operator]
     own = files.inside(folder)
     write_plan(outputs, own.targets(outputs), own, d.mission, d.info, GpxOptions(), runtime_s=d.seconds)
+    for w in d.info.warnings:
+        say.warn(f"area {a.name}: {w}")
     m = d.mission
     return summary_row(a.name, "planned", AreaFigures(m.metrics.length_m, m.metrics.duration_s, m.coverage.percent, len(d.info.warnings)), None)
 

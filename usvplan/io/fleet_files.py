@@ -19,7 +19,7 @@ from shapely.geometry.base import BaseGeometry
 
 from usvplan import __version__
 from usvplan.crs import WGS84, to_crs, transformer
-from usvplan.fleet import cut_off_m2
+from usvplan.fleet import cut_off_m2, cut_off_warnings
 from usvplan.geometry import Points
 from usvplan.io.fleet_plan import FleetResult
 from usvplan.io.geojson import STYLE, dumps, feature_collection
@@ -122,8 +122,8 @@ def fleet_report(result: FleetResult, runtime_s: float) -> FleetReport:
 
 
 def fleet_warnings(result: FleetResult) -> tuple[str, ...]:
-    """Where the fleet's plan falls short: out of balance, the union's coverage below 99 %."""
-    out = []
+    """Where the fleet's plan falls short: out of balance, the union's coverage below 99 %, water cut off from the sea."""
+    out = list(cut_off_warnings(result.split_world.world))
     if result.imbalance > 1.1:
         out.append(f"the vehicles' search times differ by {result.imbalance:.2f} x (longest / shortest), more than 1.1")
     if result.union.percent < 99.0:

@@ -40,6 +40,7 @@ from usvplan.errors import GridTooLargeError, UsvplanError
 from usvplan.fleet import (
     SplitFrame,
     cut_off_m2,
+    cut_off_warnings,
     split_water,
     unreachable_water,
     without,
@@ -191,8 +192,8 @@ def _window_world(req: WorldRequest, split: LoadedWorld, around: BaseGeometry) -
 
 
 def tiled_warnings(r: TiledResult) -> tuple[str, ...]:
-    """Where the joined plan falls short: clearance at the joins, straight joins, coverage under 99 %."""
-    out = [f"{t.name}: {w}" for t in r.tiles for w in t.warnings]
+    """Where the joined plan falls short: clearance at the joins, straight joins, coverage under 99 %, water cut off."""
+    out = [f"{t.name}: {w}" for t in r.tiles for w in t.warnings] + list(cut_off_warnings(r.split_world.world))
     safety = r.split_world.world.safety_m
     if r.joined.join_clearance_m < safety:
         out.append(f"a transit between tiles comes {r.joined.join_clearance_m:.1f} m from charted obstacles, under --safety {safety:g} m")
