@@ -72,15 +72,13 @@ def segment_cells(spec: GridSpec, p: tuple[float, float], q: tuple[float, float]
     v1 = (spec.north - q[1]) / res
     du, dv = u1 - u0, v1 - v0
     ts = [np.array([0.0, 1.0])]
-    if abs(du) > _EPS:
-        lo, hi = sorted((u0, u1))
-        xs = np.arange(np.floor(lo) + 1.0, np.ceil(hi))
-        ts.append((xs - u0) / du)
-    if abs(dv) > _EPS:
-        lo, hi = sorted((v0, v1))
-        ys = np.arange(np.floor(lo) + 1.0, np.ceil(hi))
-        ts.append((ys - v0) / dv)
-    t = np.unique(np.concatenate(ts))
+    for w0, w1, dw in ((u0, u1, du), (v0, v1, dv)):
+        if abs(dw) > _EPS:
+            lo, hi = sorted((w0, w1))
+            cross = (np.arange(np.floor(lo) + 1.0, np.ceil(hi)) - w0) / dw
+            ts.append(cross if dw > 0 else cross[::-1])
+    # Sorted runs: a stable (merge) sort joins them in linear time; duplicates go with the merge below.
+    t = np.sort(np.concatenate(ts), kind="stable")
     # Merge crossings closer than rounding: that is a corner.
     keep = np.concatenate([[True], np.diff(t) > _EPS])
     t = t[keep]

@@ -119,13 +119,6 @@ class Coarse:
         _, (ir, ic) = ndimage.distance_transform_edt(~self.free, return_indices=True)
         return np.asarray(ir * self.free.shape[1] + ic).ravel()
 
-    @functools.cached_property
-    def edges(self) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]:
-        """The graph's real edges as ``(u, v, weight)`` arrays (the slots that are no edge left out)."""
-        coo = self.graph.tocoo()
-        real = np.isfinite(coo.data) & (coo.row != coo.col)
-        return coo.row[real].astype(np.int64), coo.col[real].astype(np.int64), coo.data[real]
-
     @classmethod
     def of(cls, grid: FollowGrid) -> Coarse:
         spec = grid.spec
@@ -473,9 +466,13 @@ def _bridged_groups(finder: PathFinder, points: list[XY], d: npt.NDArray[np.floa
 
 
 def _finite_groups(d: npt.NDArray[np.float64]) -> list[npt.NDArray[np.int64]]:
-    """The groups of points at finite distances from each other."""
-    n_comp, labels = csgraph.connected_components(sp.csr_matrix(np.isfinite(d)), directed=False)
-    return [np.flatnonzero(labels == k) for k in range(n_comp)]
+    """The groups of points at finite distances from each other.
+
+    Finite distance is an equivalence (the distances are a metric over the
+    ways found), so a point's group is named by its first finite neighbour.
+    """
+    first = np.argmax(np.isfinite(d), axis=1)
+    return [np.flatnonzero(first == g) for g in np.unique(first)]
 
 
 def _label_graph_distances(co: Coarse, sources: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
@@ -483,16 +480,31 @@ def _label_graph_distances(co: Coarse, sources: npt.NDArray[np.int64]) -> npt.ND
     # With min_only and predecessors, scipy also returns each node's nearest source.
     dist, _, nearest = csgraph.dijkstra(co.graph, indices=sources, min_only=True, return_predecessors=True)
     k = len(sources)
+    rows, cols = co.free.shape
     label = np.full(co.graph.shape[0], -1, dtype=np.int64)
     reached = nearest >= 0
     label[reached] = np.searchsorted(sources, nearest[reached])
-    u, v, w = co.edges
-    meet = (label[u] >= 0) & (label[v] >= 0) & (label[u] != label[v])
-    a, b = label[u][meet], label[v][meet]
-    cost = dist[u][meet] + w[meet] + dist[v][meet]
-    key = a * k + b
+    label, dist = label.reshape(rows, cols), dist.reshape(rows, cols)
+    step = co.factor * co.spec.resolution
+    keys, costs = [], []
+    # Each undirected edge of the block graph once, as a shift of the grid onto itself
+    # (no gathers over the graph's slots): right, down, and the two diagonals down.
+    for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        here = (slice(0, rows - dr), slice(max(-dc, 0), cols - max(dc, 0)))
+        there = (slice(dr, rows), slice(max(dc, 0), cols + min(dc, 0)))
+        la, lb = label[here], label[there]
+        meet = (la >= 0) & (lb >= 0) & (la != lb)
+        if dr and dc:
+            # A diagonal edge exists only where both cells beside it are free.
+            side_a = co.free[slice(0, rows - dr), there[1]]
+            side_b = co.free[slice(dr, rows), here[1]]
+            meet &= side_a & side_b
+        a, b = la[meet], lb[meet]
+        keys.append(np.minimum(a, b) * k + np.maximum(a, b))
+        costs.append(dist[here][meet] + step * math.hypot(dr, dc) + dist[there][meet])
+    key, cost = np.concatenate(keys), np.concatenate(costs)
     order = np.lexsort((cost, key))
     first = np.unique(key[order], return_index=True)[1]
     pick = order[first]
-    meeting = sp.csr_matrix((cost[pick], (a[pick], b[pick])), shape=(k, k))
+    meeting = sp.csr_matrix((cost[pick], (key[pick] // k, key[pick] % k)), shape=(k, k))
     return np.asarray(csgraph.shortest_path(meeting, method="D", directed=False))

@@ -27,12 +27,17 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from usvplan.geometry import XY, Points, length
 from usvplan.grid.line import segment_cells
 from usvplan.grid.paths import PathFinder
+from usvplan.grid.spec import GridSpec
 from usvplan.sweep.frame import Frame, off_grid_line
 from usvplan.world import GridWorld
+
+#: A mask flattened in row-major order.
+FlatMask = npt.NDArray[np.bool_]
 
 #: A detour round an obstacle across a line is planned when it costs at most this many spacings more than the crossing...
 DETOUR_EXTRA_SPACINGS = 0.0
@@ -136,38 +141,34 @@ def stretches(world: GridWorld, frame: Frame, finder: PathFinder, spacing_m: flo
     """Every lane line's stretches of navigable water inside the area, small obstacles bridged by detours."""
     out: list[list[Stretch]] = []
     axis_aligned = abs(((frame.base_bearing + 45.0) % 90.0) - 45.0) < 1e-9
+    # Flat, so that a line's cells are one gather each (the grid is far bigger than the caches).
+    ok = (world.navigable & world.area_mask).ravel()
+    nav = world.navigable.ravel()
     for line_no, off in enumerate(frame.offsets, start=1):
         s = frame.s_min + off
         if axis_aligned:
             s = off_grid_line(s, frame.n[0], frame.n[1], world.spec)
-        runs = _runs(world, frame, s)
+        runs = _runs(world.spec, ok, nav, frame, s)
         out.append(_bridged(runs, line_no, s, frame, finder, spacing_m))
     return out
 
 
-def _runs(world: GridWorld, frame: Frame, s: float) -> list[tuple[float, float]]:
+def _runs(spec: GridSpec, ok_flat: FlatMask, nav_flat: FlatMask, frame: Frame, s: float) -> list[tuple[float, float]]:
     """``(t0, t1)`` of the line's runs of navigable water in the area.
 
     Over the cells the line touches (its supercover, corners included), so
     that a run sailed straight never clips a cell that is not navigable; the
-    ends lie a hair inside the run's end cells.
+    ends lie a hair inside the run's end cells. ``ok_flat`` is the navigable
+    water in the area, ``nav_flat`` all navigable water, both flattened.
     """
-    spec = world.spec
     a, b = frame.point(s, frame.t_lo), frame.point(s, frame.t_hi)
     sc = segment_cells(spec, a, b)
-    inside = spec.contains_rc(sc.rows, sc.cols)
-    rr, cc = np.clip(sc.rows, 0, spec.rows - 1), np.clip(sc.cols, 0, spec.cols - 1)
-    ok = inside & world.navigable[rr, cc] & world.area_mask[rr, cc]
+    ok = _flat_at(spec, ok_flat, sc.rows, sc.cols)
     # A corner step beside a blocked cell is not sailable: the run breaks there.
     joined = np.concatenate([[False], ok[1:] & ok[:-1]])
     k = np.flatnonzero(sc.corner)
     if len(k):
-        nav = world.navigable
-        sides_ok = np.ones(len(k), dtype=bool)
-        for r, c in ((sc.rows[k - 1], sc.cols[k]), (sc.rows[k], sc.cols[k - 1])):
-            on_grid = spec.contains_rc(r, c)
-            sides_ok &= on_grid & nav[np.clip(r, 0, spec.rows - 1), np.clip(c, 0, spec.cols - 1)]
-        joined[k] &= sides_ok
+        joined[k] &= _flat_at(spec, nav_flat, sc.rows[k - 1], sc.cols[k]) & _flat_at(spec, nav_flat, sc.rows[k], sc.cols[k - 1])
     span = frame.t_hi - frame.t_lo
     eps = 1e-6 * spec.resolution
     # A run starts at an ok cell not joined to the one before, and ends at one the next is not joined to.
@@ -177,6 +178,13 @@ def _runs(world: GridWorld, frame: Frame, s: float) -> list[tuple[float, float]]
     t1 = frame.t_lo + sc.t1[ends] * span - eps
     keep = t1 - t0 >= spec.resolution
     return [(float(a), float(b)) for a, b in zip(t0[keep], t1[keep])]
+
+
+def _flat_at(spec: GridSpec, flat: FlatMask, rows: npt.NDArray[np.int64], cols: npt.NDArray[np.int64]) -> FlatMask:
+    """``flat`` at cells ``(rows, cols)``, False off the grid."""
+    inside = (rows >= 0) & (rows < spec.rows) & (cols >= 0) & (cols < spec.cols)
+    idx = np.where(inside, rows * spec.cols + cols, 0)
+    return inside & flat[idx]
 
 
 def _bridged(
