@@ -18,10 +18,17 @@ Two series:
 * generated: a 40 x 40 km archipelago of 400 seeded random islands at 10 m
   (16 M cells), the worst case for the layout (many small cells).
 
+The issue-12 target is measured against the *floor* in the same run: a
+fresh ``benchmarks/floor.py`` process on the same region at 10 m (the
+plan's imports, reading the chart, reprojecting and rasterising it; no
+files), beside the default plan of that region (``--target``: three of each,
+interleaved, medians).
+
 Usage::
 
-    python benchmarks/bench_suite.py            # both series, once each
+    python benchmarks/bench_suite.py            # both series, once each, and the target once
     python benchmarks/bench_suite.py --quick    # 1 and 4 M cells, 100 and 1,000 km
+    python benchmarks/bench_suite.py --target   # the region's plan against its floor, 3 each
 
 Writes ``benchmarks/results/suite.csv`` and ``benchmarks/results/suite.png``
 (log-log: time against cells, time against track length).
@@ -33,6 +40,7 @@ import argparse
 import csv
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -117,6 +125,25 @@ def run_one(area: Path, chart: Path, extra: list[str]) -> dict[str, Any]:
     return row
 
 
+def run_floor() -> float:
+    """Wall time of ``benchmarks/floor.py`` on the region at 10 m (import, read, reproject, rasterise): the plan's floor, seconds."""
+    t = time.perf_counter()
+    subprocess.run([sys.executable, str(ROOT / "benchmarks/floor.py"), str(REGION), str(REGION_CHART), "10"], check=True, stdout=subprocess.DEVNULL)
+    return time.perf_counter() - t
+
+
+def target(repeats: int) -> dict[str, Any]:
+    """The region's default plan at 10 m against its floor, interleaved so that load falls on both alike (medians)."""
+    floors, plans = [], []
+    for _ in range(repeats):
+        floors.append(run_floor())
+        plans.append(run_one(REGION, REGION_CHART, ["-r", "10", "--spacing", "283"]))
+    plan = sorted(plans, key=lambda r: r["wall_s"])[len(plans) // 2]
+    floor = statistics.median(floors)
+    return {"floor_s": floor, "plan_wall_s": plan["wall_s"], "ratio": plan["wall_s"] / floor, "peak_mb": max(r["peak_mb"] for r in plans),
+            "stages": {s: plan[s + "_s"] for s in STAGES}, "write_s": plan["write_s"], "repeats": repeats}
+
+
 def plot(rows: list[dict[str, Any]], path: Path) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -139,7 +166,16 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--target", action="store_true", help="only the region's plan against its floor, three of each")
     args = ap.parse_args()
+    if args.target or not args.quick:
+        t = target(3 if args.target else 1)
+        RESULTS.mkdir(exist_ok=True)
+        (RESULTS / "target.json").write_text(json.dumps(t, indent=1) + "\n")
+        print(f"region at 10 m: plan {t['plan_wall_s']:.1f} s, floor {t['floor_s']:.2f} s, ratio {t['ratio']:.1f}, peak {t['peak_mb']:.0f} MB; "
+              + ", ".join(f"{k} {v:.1f}" for k, v in t["stages"].items()) + f", write {t['write_s']:.1f}", flush=True)
+        if args.target:
+            return
     rows = []
     for series, name, extra in region_runs(args.quick):
         row = {"series": series, "world": name, **run_one(REGION, REGION_CHART, extra)}

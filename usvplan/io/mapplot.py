@@ -311,19 +311,20 @@ def _draw_chart(ax: Axes, classes: npt.NDArray[np.uint8], bounds: tuple[float, f
 def _classes(m: Mission) -> npt.NDArray[np.uint8]:
     """The map's class of every cell, reduced to at most 1600 pixels a side with missed cells kept visible."""
     w = m.world
-    cls = np.full(w.spec.shape, _OUTSIDE, dtype=np.uint8)
-    cls[w.free] = _CUT_OFF
-    cls[w.sea] = _OUTSIDE
-    cls[m.coverage.covered] = _SEARCHED
-    cls[m.coverage.missed] = _MISSED
-    cls[~w.free & ~w.nodata] = _LAND
-    cls[w.nodata] = _NODATA
     step = max(1, math.ceil(max(w.spec.shape) / _MAX_IMAGE))
+    # Each pixel is one cell's class, so the classes are found on the cells kept only.
+    pick = (slice(None, None, step), slice(None, None, step))
+    free, nodata, missed = w.free[pick], w.nodata[pick], m.coverage.missed
+    cls = np.full(free.shape, _OUTSIDE, dtype=np.uint8)
+    cls[free] = _CUT_OFF
+    cls[w.sea[pick]] = _OUTSIDE
+    cls[m.coverage.covered[pick]] = _SEARCHED
+    cls[missed[pick]] = _MISSED
+    cls[~free & ~nodata] = _LAND
+    cls[nodata] = _NODATA
     if step > 1:
-        small = cls[::step, ::step].copy()
-        rows, cols = np.nonzero(m.coverage.missed)
-        small[rows // step, cols // step] = _MISSED
-        cls = small
+        rows, cols = np.nonzero(missed)
+        cls[rows // step, cols // step] = _MISSED
     return cls
 
 
