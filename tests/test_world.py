@@ -10,7 +10,7 @@ from shapely.geometry import LineString, Point, Polygon, box
 from shapely.ops import split
 
 from usvplan.errors import AreaOnLandError, GridTooLargeError
-from usvplan.grid.dilate import dilate_mask
+from usvplan.grid.dilate import dilate_mask, near_within
 from usvplan.grid.spec import grid_spec_for
 from usvplan.params import GridParams
 from usvplan.world import ObstacleSet
@@ -94,6 +94,23 @@ def test_dilate_mask_single_cell_is_a_disk() -> None:
     d = dilate_mask(m, 7.0, 1.0)
     rr, cc = np.indices(m.shape)
     assert np.array_equal(d, np.hypot(rr - 20, cc - 20) <= 7.0)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_near_within_agrees_with_the_distance_transform(seed: int) -> None:
+    from scipy import ndimage
+
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(30, 200)), int(rng.integers(30, 200)))
+    mask = ndimage.binary_opening(rng.random(shape) > rng.uniform(0.2, 0.45), iterations=1)
+    assert mask.any()
+    among = rng.random(shape) > 0.2
+    for dist in (10.0, 14.142135623730951, 40.0, 141.5):
+        exact = among & (ndimage.distance_transform_edt(~mask, sampling=10.0) <= dist)
+        got = near_within(mask, among, dist, 10.0)
+        assert np.array_equal(got, exact), dist
+        # Cells of the mask itself are always near it.
+        assert not (among & mask & ~got).any()
 
 
 def test_lake_inside_an_island_is_water_but_unreachable(tiny_world) -> None:  # type: ignore[no-untyped-def]

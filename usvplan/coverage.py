@@ -44,7 +44,7 @@ from shapely.geometry.base import BaseGeometry
 
 from usvplan.geometry import Mask, Points
 from usvplan.grid.components import EIGHT as _EIGHT
-from usvplan.grid.dilate import near
+from usvplan.grid.dilate import near_within
 from usvplan.world import GridWorld
 
 Footprint = Literal["swath", "disk"]
@@ -243,7 +243,7 @@ class CoverageMeter:
         # the vehicle can be, only what its footprint can reach from there.
         self.target = world.searchable if target is None else target
         if vehicle_water is not None and target is None:
-            self.target = world.searchable & near(vehicle_water, self.radius_m, world.spec.resolution)
+            self.target = near_within(vehicle_water, world.searchable, self.radius_m, world.spec.resolution)
         self._covered: Mask | None = None
         self._missed: Mask | None = None
         # Patch labels of the missed cells, and each label's size (cells) and

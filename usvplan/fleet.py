@@ -39,7 +39,7 @@ from shapely.geometry.base import BaseGeometry
 from usvplan.coverage import searched_mask
 from usvplan.errors import ParameterError, PlanningError
 from usvplan.geometry import XY, Mask, Points, unit
-from usvplan.grid.dilate import near
+from usvplan.grid.dilate import near_within
 from usvplan.grid.spec import GridSpec
 from usvplan.params import require_at_most, require_positive
 from usvplan.units import KNOT_M_S
@@ -387,4 +387,4 @@ def fleet_union(worlds: Sequence[GridWorld], targets: Sequence[Mask], routes: Se
 
 def search_target(searchable: Mask, navigable: Mask, radius_m: float, resolution_m: float) -> Mask:
     """The water a plan must search: reachable water of the area within a footprint of where the vehicle can be."""
-    return searchable & near(navigable, radius_m, resolution_m)
+    return near_within(navigable, searchable, radius_m, resolution_m)

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 from scipy import ndimage
+from scipy.spatial import cKDTree
 
 from usvplan.geometry import Mask
 from usvplan.grid.spec import GridSpec
@@ -68,3 +69,48 @@ def near(mask: Mask, distance_m: float, resolution_m: float) -> Mask:
     close = ndimage.distance_transform_edt(~blocks, sampling=f * resolution_m) <= distance_m + f * resolution_m * math.sqrt(2.0)
     out = np.repeat(np.repeat(close, f, axis=0), f, axis=1)[: mask.shape[0], : mask.shape[1]]
     return np.asarray(out | mask)
+
+
+#: Above this many cells to decide, :func:`near_within` leaves it to :func:`near` (the candidates' indices cost memory).
+NEAR_WITHIN_MAX_CANDIDATES = 5_000_000
+
+
+def near_within(mask: Mask, among: Mask, distance_m: float, resolution_m: float) -> Mask:
+    """The cells of ``among`` whose centre is within ``distance_m`` of a ``mask`` cell's centre.
+
+    ``among & near(mask, ...)``, exact at any grid size, and cheap where
+    ``among`` lies mostly in ``mask`` (the water to search, against where the
+    vehicle can be): only the cells of ``among`` outside ``mask`` are
+    decided, each by its nearest cell of ``mask``'s rim (a KD-tree). The
+    nearest ``mask`` cell of any cell outside it is on that rim: a cell whose
+    eight neighbours are all in ``mask`` has one nearer still.
+    """
+    out = among & mask
+    rows, cols = np.nonzero(among & ~mask)
+    if not len(rows) or not mask.any():
+        return out
+    if len(rows) > NEAR_WITHIN_MAX_CANDIDATES:
+        return among & near(mask, distance_m, resolution_m)
+    rim_r, rim_c = np.nonzero(mask & ~_eroded(mask))
+    tree = cKDTree(np.column_stack([rim_r, rim_c]))
+    reach = distance_m / resolution_m
+    _, nearest = tree.query(np.column_stack([rows, cols]), distance_upper_bound=reach * (1.0 + 1e-9) + 1e-9)
+    found = nearest < len(rim_r)
+    k = nearest[found]
+    # Decided on the exact squared distance, as the distance transform decides it.
+    dr = (rows[found] - rim_r[k]) * resolution_m
+    dc = (cols[found] - rim_c[k]) * resolution_m
+    close = np.sqrt(dr * dr + dc * dc) <= distance_m
+    out[rows[found][close], cols[found][close]] = True
+    return out
+
+
+def _eroded(mask: Mask) -> Mask:
+    """Cells whose eight neighbours are all in ``mask`` (beyond the grid counts as in it): a separable 3 x 3 minimum."""
+    rows_min = mask.copy()
+    rows_min[1:] &= mask[:-1]
+    rows_min[:-1] &= mask[1:]
+    out = rows_min.copy()
+    out[:, 1:] &= rows_min[:, :-1]
+    out[:, :-1] &= rows_min[:, 1:]
+    return out

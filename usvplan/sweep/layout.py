@@ -38,7 +38,7 @@ from usvplan.coverage import Coverage, CoverageMeter
 from usvplan.errors import PlanningError
 from usvplan.fill import gap_targets
 from usvplan.geometry import XY, Mask, Points, length
-from usvplan.grid.dilate import near
+from usvplan.grid.dilate import near_within
 from usvplan.grid.follow import FollowGrid
 from usvplan.grid.paths import PathFinder, geodesic_distances
 from usvplan.order import TourProblem, solve
@@ -115,7 +115,7 @@ def cell_layout(
     radius = footprint_radius_m if footprint_radius_m is not None else params.spacing_m / 2.0
     best: _Laid | None = None
     # The water the route is to search: within its footprint of the navigable water.
-    target = world.searchable & near(world.navigable, radius, world.spec.resolution) if gaps else world.searchable
+    target = near_within(world.navigable, world.searchable, radius, world.spec.resolution) if gaps else world.searchable
     for frame, lines in _directions(area, world, params, finder):
         laid = _lay(world, frame, lines, finder, start, radius, target, params.spacing_m, tour, gaps)
         if best is None or laid.length_m < best.length_m:
