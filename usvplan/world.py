@@ -210,6 +210,11 @@ class GridWorld:
         return component_in(self.safe, self.area_mask)
 
     @cached_property
+    def navigable_in_area(self) -> Mask:
+        """Navigable cells inside the search area: where the lanes may run."""
+        return self.navigable & self.area_mask
+
+    @cached_property
     def searchable(self) -> Mask:
         """Reachable water inside the search area: the water a search must cover."""
         return self.sea & self.area_mask

@@ -142,7 +142,7 @@ def stretches(world: GridWorld, frame: Frame, finder: PathFinder, spacing_m: flo
     out: list[list[Stretch]] = []
     axis_aligned = abs(((frame.base_bearing + 45.0) % 90.0) - 45.0) < 1e-9
     # Flat, so that a line's cells are one gather each (the grid is far bigger than the caches).
-    ok = (world.navigable & world.area_mask).ravel()
+    ok = world.navigable_in_area.ravel()
     nav = world.navigable.ravel()
     for line_no, off in enumerate(frame.offsets, start=1):
         s = frame.s_min + off
