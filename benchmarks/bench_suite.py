@@ -30,6 +30,12 @@ Usage::
     python benchmarks/bench_suite.py --quick    # 1 and 4 M cells, 100 and 1,000 km
     python benchmarks/bench_suite.py --target   # the region's plan against its floor, 3 each
 
+To profile the region's plan (what ``docs/benchmarks.md`` quotes)::
+
+    py-spy record -r 50 -f raw -o region.txt -- python -m usvplan plan \
+        sample_data/dalian/dalian_region_box.geojson --chart sample_data/dalian/dalian_gshhs_f_land.geojson \
+        -r 10 --spacing 283 --out /tmp/region -q
+
 Writes ``benchmarks/results/suite.csv`` and ``benchmarks/results/suite.png``
 (log-log: time against cells, time against track length).
 """
