@@ -76,3 +76,28 @@ def test_distances_agree_with_the_ways_and_never_beat_a_straight_line() -> None:
                 # The estimate is an upper bound of the way, not far above it.
                 assert length(way) <= d[i, j] * 1.02 + 1.0
                 assert d[i, j] <= length(way) * 1.35 + 50.0
+
+
+def test_distances_are_finite_exactly_within_the_graphs_components() -> None:
+    # Two basins touching only at a corner, and a random fragmented sea: a distance
+    # is finite exactly where the grid graph (no corner cutting) joins the two points.
+    rng = np.random.default_rng(11)
+    corner = np.zeros((60, 60), dtype=bool)
+    corner[2:30, 2:30] = True
+    corner[30:58, 30:58] = True
+    patchy = rng.random((80, 90)) > 0.42
+    for free in (corner, patchy):
+        rows, cols = free.shape
+        spec = GridSpec(west=0.0, north=rows * 10.0, resolution=10.0, rows=rows, cols=cols, crs=CRS.from_epsg(32651))
+        g = FollowGrid(spec, free)
+        cells = np.flatnonzero(g.mask.ravel())
+        picks = rng.choice(cells, size=min(25, len(cells)), replace=False)
+        r, c = np.divmod(picks, cols)
+        x, y = spec.xy(r, c)
+        pts = [(float(a), float(b)) for a, b in zip(x, y)]
+        d = geodesic_distances(PathFinder(g), pts)
+        _, label = csgraph.connected_components(grid_graph(g.mask, 10.0), directed=False)
+        joined = label[picks][:, None] == label[picks][None, :]
+        assert np.array_equal(np.isfinite(d), joined)
+        if free is corner:
+            assert not joined.all() and joined.sum() > len(pts)
