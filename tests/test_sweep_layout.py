@@ -113,3 +113,19 @@ def test_the_bay_is_searched_near_its_lower_bound_without_meeting_the_chart(dali
     assert lanes.metrics.length_m > m.metrics.length_m
     assert np.isfinite(m.metrics.clearance.min_m) and m.metrics.clearance.min_m >= 20.0 - 1e-6
     assert length(m.route) == pytest.approx(m.metrics.length_m)
+
+
+def test_gap_rounds_go_on_until_the_laid_route_searches_the_aim(dalian: LoadedWorld, monkeypatch: pytest.MonkeyPatch) -> None:
+    import usvplan.sweep.layout as layout
+
+    params = SweepParams(spacing_m=283.0, angle_deg=0.0)
+    monkeypatch.setattr(layout, "GAP_ROUNDS", 0)
+    monkeypatch.setattr(layout, "GAP_AIM_PCT", 0.0)
+    bare = cell_layout(dalian.area_local, dalian.world, params, 141.5)
+    monkeypatch.setattr(layout, "GAP_AIM_PCT", 99.5)
+    aimed = cell_layout(dalian.area_local, dalian.world, params, 141.5)
+    assert bare.planned_coverage_pct is not None and aimed.planned_coverage_pct is not None
+    # Lanes alone miss the aim; the rounds of gap points reach it, and cost length.
+    assert bare.planned_coverage_pct < 99.5 <= aimed.planned_coverage_pct
+    assert route_length(aimed) > route_length(bare)
+    assert not any(leg.kind == "fill" for leg in bare.legs) and any(leg.kind == "fill" for leg in aimed.legs)

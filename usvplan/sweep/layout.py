@@ -171,15 +171,22 @@ def _lay(
     tour: TourUnit,
     gaps: bool,
 ) -> _Laid:
-    """The stretches of one direction toured, the gaps they leave visited in a second tour."""
+    """The stretches of one direction toured, then the gaps they leave visited: the tour solved again with them.
+
+    Rounds of gap points are added while patches are missed, :data:`GAP_ROUNDS`
+    of them, and more up to :data:`MAX_GAP_ROUNDS` while the route searches
+    less than :data:`GAP_AIM_PCT` of the target.
+    """
     pieces = _stretch_pieces(lines, frame) if tour == "stretches" else _cell_pieces(decompose(lines, frame, finder, spacing_m), frame)
     order, estimate = _order(pieces, finder, start)
     parts = _parts(pieces, order, finder, start)
     if not gaps:
         return _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate)
-    for _ in range(GAP_ROUNDS):
+    for k in range(MAX_GAP_ROUNDS):
         meter = CoverageMeter(world, 2.0 * radius, radius, "swath", target=target, sweep_width_m=2.0 * radius)
         cov = meter.add(np.vstack([p.points for p in parts]))
+        if k >= GAP_ROUNDS and cov.percent >= GAP_AIM_PCT:
+            break
         extra = _gap_pieces(world, cov, meter, parts, start)
         if not extra:
             break
@@ -193,6 +200,11 @@ def _lay(
 
 #: Rounds of gap visits: the tour through the first points can leave patches of its own.
 GAP_ROUNDS = 2
+#: More rounds, up to this many, while the laid route searches less than :data:`GAP_AIM_PCT`...
+MAX_GAP_ROUNDS = 3
+#: ...of the water: the sailed route loses up to about half a point to turning on arcs at coarse
+#: cells, and is to keep 99 %.
+GAP_AIM_PCT = 99.5
 
 #: Lane directions tried when none is given, degrees apart (on the grid).
 DIRECTION_STEP_DEG = 10.0
