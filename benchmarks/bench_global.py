@@ -34,7 +34,7 @@ SHARED = Path(os.environ.get("USVPLAN_SHARED_DATA", str(ROOT.parent / "shared" /
 WORLDS_DIR = ROOT / "tests/data/worlds"
 
 #: name -> (area, chart, extra options)
-WORLDS: dict[str, tuple[Path, Path, list[str]]] = {
+WORLDS: dict[str, tuple[Path, Path | str, list[str]]] = {
     **{
         name: (WORLDS_DIR / name / "area.geojson", WORLDS_DIR / name / "land.gpkg", ["-r", "20", "--safety", "20"])
         for name in ("skerry", "harbour", "fjord", "adriatic")
@@ -46,6 +46,8 @@ WORLDS: dict[str, tuple[Path, Path, list[str]]] = {
         ["-r", "10", "--min-depth", "2", "--safety", "15"],
     ),
     "dalian-region": (ROOT / "sample_data/dalian/dalian_region_box.geojson", ROOT / "sample_data/dalian/dalian_gshhs_f_land.geojson", ["-r", "10"]),
+    # The same box on the built-in coastline, which shows the way round the peninsula's tip.
+    "dalian-region-builtin": (ROOT / "sample_data/dalian/dalian_region_box.geojson", "builtin:gshhg", ["-r", "10"]),
 }
 
 
@@ -95,7 +97,8 @@ def main() -> None:
     args = ap.parse_args()
     rows = []
     for name in args.worlds.split(","):
-        if not WORLDS[name][1].exists():
+        chart = WORLDS[name][1]
+        if isinstance(chart, Path) and not chart.exists():
             print(f"skipping {name}: {WORLDS[name][1]} not found (set USVPLAN_SHARED_DATA)", file=sys.stderr)
             continue
         for layout in args.layouts.split(","):

@@ -211,11 +211,16 @@ class GridParams:
         near the boundary stays on the grid.
     max_cells
         Refuse grids with more cells than this.
+    widen_m
+        Further margin on the west, south, east and north sides, metres:
+        where the area's water joins its sea only beyond one side of the
+        grid, the grid is widened there alone.
     """
 
     resolution_m: float = 10.0
     margin_m: float = 250.0
     max_cells: int = 60_000_000
+    widen_m: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         require_positive(self.resolution_m, "resolution_m")
@@ -224,6 +229,11 @@ class GridParams:
         require_at_most(self.margin_m, 2.0 * MAX_DISTANCE_M, "margin_m")
         if self.max_cells < 1:
             raise ParameterError("max_cells", f"must be 1 or more, not {self.max_cells}")
+        if len(self.widen_m) != 4:
+            raise ParameterError("widen_m", f"must give the west, south, east and north sides, not {self.widen_m}")
+        for side in self.widen_m:
+            require_non_negative(side, "widen_m")
+            require_at_most(side, 2.0 * MAX_DISTANCE_M, "widen_m")
 
 
 @dataclass(frozen=True)

@@ -130,7 +130,7 @@ def grid_spec_for(area: BaseGeometry, params: GridParams, crs: CRS) -> GridSpec:
         resolution that fits.
     """
     res = params.resolution_m
-    spec = _spec(area.bounds, res, params.margin_m, crs)
+    spec = _spec(area.bounds, res, params.margin_m, crs, params.widen_m)
     if spec.cells > params.max_cells:
         raise GridTooLargeError(spec.cells, params.max_cells, res, fitting_resolution(area, params, crs))
     return spec
@@ -138,7 +138,7 @@ def grid_spec_for(area: BaseGeometry, params: GridParams, crs: CRS) -> GridSpec:
 
 def cells_for(area: BaseGeometry, params: GridParams, crs: CRS) -> int:
     """Cells the grid covering ``area`` plus the margin would have, whatever the budget."""
-    return _spec(area.bounds, params.resolution_m, params.margin_m, crs).cells
+    return _spec(area.bounds, params.resolution_m, params.margin_m, crs, params.widen_m).cells
 
 
 def coarser_to_fit(area: BaseGeometry, params: GridParams, crs: CRS, cells: int) -> GridParams:
@@ -149,12 +149,15 @@ def coarser_to_fit(area: BaseGeometry, params: GridParams, crs: CRS, cells: int)
     return dataclasses.replace(params, resolution_m=params.resolution_m * math.ceil(math.sqrt(n / cells)))
 
 
-def _spec(bounds: tuple[float, float, float, float], res: float, margin: float, crs: CRS) -> GridSpec:
+def _spec(
+    bounds: tuple[float, float, float, float], res: float, margin: float, crs: CRS, widen: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+) -> GridSpec:
     minx, miny, maxx, maxy = bounds
-    west = math.floor((minx - margin) / res) * res
-    east = math.ceil((maxx + margin) / res) * res
-    south = math.floor((miny - margin) / res) * res
-    north = math.ceil((maxy + margin) / res) * res
+    w, s, e, n = widen
+    west = math.floor((minx - margin - w) / res) * res
+    east = math.ceil((maxx + margin + e) / res) * res
+    south = math.floor((miny - margin - s) / res) * res
+    north = math.ceil((maxy + margin + n) / res) * res
     cols = max(int(round((east - west) / res)), 1)
     rows = max(int(round((north - south) / res)), 1)
     return GridSpec(west=west, north=north, resolution=res, rows=rows, cols=cols, crs=crs)
@@ -162,14 +165,15 @@ def _spec(bounds: tuple[float, float, float, float], res: float, margin: float, 
 
 def fitting_resolution(area: BaseGeometry, params: GridParams, crs: CRS) -> float:
     """The smallest 'round' resolution (1, 2, 2.5, 5 x 10^k m) whose grid fits the budget."""
-    w = area.bounds[2] - area.bounds[0] + 2 * params.margin_m
-    h = area.bounds[3] - area.bounds[1] + 2 * params.margin_m
+    ww, ws, we, wn = params.widen_m
+    w = area.bounds[2] - area.bounds[0] + 2 * params.margin_m + ww + we
+    h = area.bounds[3] - area.bounds[1] + 2 * params.margin_m + ws + wn
     guess = math.sqrt(w * h / params.max_cells)
     exp = math.floor(math.log10(guess)) - 1
     for _ in range(40):
         for m in (1.0, 2.0, 2.5, 5.0):
             r = m * 10.0**exp
-            if r >= guess * 0.99 and _spec(area.bounds, r, params.margin_m, crs).cells <= params.max_cells:
+            if r >= guess * 0.99 and _spec(area.bounds, r, params.margin_m, crs, params.widen_m).cells <= params.max_cells:
                 return float(f"{r:.6g}")
         exp += 1
     return float(f"{guess * 2:.3g}")

@@ -133,17 +133,18 @@ def load_world(req: WorldRequest, widen: bool = True) -> LoadedWorld:
     if cut_off_at_edge(w.free, w.sea, w.area_mask) <= CUT_OFF_SHARE * water:
         # What is cut off lies inside the grid (a lagoon, a pond): no margin joins it.
         return loaded
-    margin = _joining_margin(req, area_input, area_local, crs)
-    if margin is None:
+    joining = _joining_grid(req, area_input, area_local, crs)
+    if joining is None:
         return loaded
+    grid, how = joining
     try:
-        wider = _load(req, area_input, area_local, crs, dataclasses.replace(req.grid, margin_m=margin))
+        wider = _load(req, area_input, area_local, crs, grid)
     except GridTooLargeError:
         return loaded
     gained = (wider.world.water_cells[1] - reach) * wider.spec.cell_area_m2
     if gained <= 0:
         return loaded
-    note = f"grid margin widened to {margin:g} m: {gained / 1e6:.3f} km2 of the area's water joins the rest only beyond the area"
+    note = f"grid {how}: {gained / 1e6:.3f} km2 of the area's water joins the rest only beyond the area"
     return dataclasses.replace(wider, notes=(note,))
 
 
@@ -185,8 +186,23 @@ def world_warnings(loaded: LoadedWorld) -> tuple[str, ...]:
     return tuple(out)
 
 
-def _joining_margin(req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS) -> float | None:
-    """The smallest wider margin that joins more of the area's water to its sea, tried on a coarse grid."""
+#: The sides a grid may be widened on alone (west, south, east, north), and their names.
+_SIDES: tuple[tuple[tuple[float, float, float, float], str], ...] = (
+    ((1, 0, 0, 0), "west"),
+    ((0, 1, 0, 0), "south"),
+    ((0, 0, 1, 0), "east"),
+    ((0, 0, 0, 1), "north"),
+)
+
+
+def _joining_grid(req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS) -> tuple[GridParams, str] | None:
+    """The smallest wider grid that joins more of the area's water to its sea, tried on a coarse grid, and how it was widened.
+
+    Each margin of :data:`WIDER_MARGINS_M` is tried on every side first;
+    where that grid would exceed the cell budget, on one side at a time
+    (the water of a bay that joins the sea round one headland needs only
+    that side).
+    """
     res = req.grid.resolution_m
     # One trial resolution for every margin, coarse enough for the widest
     # (connectivity only: a channel it closes is found again at full resolution).
@@ -194,16 +210,33 @@ def _joining_margin(req: WorldRequest, area_input: AreaInput, area_local: BaseGe
     cells = grid_spec_for(area_local, widest, crs).cells
     coarse_res = res * max(2.0, math.ceil(math.sqrt(cells / COARSE_TRIAL_CELLS)))
     coarse = dataclasses.replace(req.grid, resolution_m=coarse_res, max_cells=4 * COARSE_TRIAL_CELLS)
+
+    def joins(grid: GridParams) -> bool:
+        return _share_reached(req, area_input, area_local, crs, dataclasses.replace(coarse, margin_m=grid.margin_m, widen_m=grid.widen_m)) > base + CUT_OFF_SHARE
+
     try:
         base = _share_reached(req, area_input, area_local, crs, coarse)
         for margin in (m for m in WIDER_MARGINS_M if m > req.grid.margin_m):
-            if grid_spec_for(area_local, dataclasses.replace(req.grid, margin_m=margin, max_cells=2**62), crs).cells > req.grid.max_cells:
-                break
-            if _share_reached(req, area_input, area_local, crs, dataclasses.replace(coarse, margin_m=margin)) > base + CUT_OFF_SHARE:
-                return margin
+            everywhere = dataclasses.replace(req.grid, margin_m=margin)
+            if _fits(area_local, everywhere, crs):
+                if joins(everywhere):
+                    return everywhere, f"margin widened to {margin:g} m"
+                continue
+            extra = margin - req.grid.margin_m
+            sides = [(dataclasses.replace(req.grid, widen_m=(extra * w, extra * s, extra * e, extra * n)), name) for (w, s, e, n), name in _SIDES]
+            fitting = [(g, name) for g, name in sides if _fits(area_local, g, crs)]
+            if not fitting:
+                return None
+            for grid, name in fitting:
+                if joins(grid):
+                    return grid, f"margin widened to {margin:g} m on the {name}"
     except (GridTooLargeError, AreaOnLandError, FileInputError):
         return None
     return None
+
+
+def _fits(area_local: BaseGeometry, grid: GridParams, crs: CRS) -> bool:
+    return grid_spec_for(area_local, dataclasses.replace(grid, max_cells=2**62), crs).cells <= grid.max_cells
 
 
 def _share_reached(req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS, grid: GridParams) -> float:

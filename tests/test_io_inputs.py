@@ -1,0 +1,69 @@
+"""Loading a world: the grid widened where the area's water joins its sea only beyond it."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from pyproj import Transformer
+from shapely.geometry import box, mapping
+from shapely.geometry.base import BaseGeometry
+from shapely.ops import transform
+
+from usvplan.io.inputs import WorldRequest, load_world
+from usvplan.params import GridParams
+
+X0, Y0 = 500_000.0, 4_300_000.0
+AREA = box(X0, Y0, X0 + 4000.0, Y0 + 3000.0)
+# A wall from far north down into the area, and one from beyond its west side to the first:
+# the north-west of the area joins the rest only round the west wall's end, 600 m west of the area.
+WALLS = [
+    box(X0 + 1900.0, Y0 + 1500.0, X0 + 2100.0, Y0 + 23_000.0),
+    box(X0 - 600.0, Y0 + 1400.0, X0 + 2100.0, Y0 + 1600.0),
+    # An islet far to the west, so that the west wall's end is not the chart's clip edge.
+    box(X0 - 3000.0, Y0 - 200.0, X0 - 2900.0, Y0 - 100.0),
+]
+
+
+def _write(path: Path, geoms: list[BaseGeometry]) -> str:
+    """The geometries (UTM 51N metres) as a GeoJSON file in longitude and latitude."""
+    to_ll = Transformer.from_crs("EPSG:32651", "EPSG:4326", always_xy=True)
+    feats = [{"type": "Feature", "properties": {}, "geometry": mapping(transform(to_ll.transform, g.segmentize(100.0)))} for g in geoms]
+    path.write_text(json.dumps({"type": "FeatureCollection", "features": feats}))
+    return str(path)
+
+
+def _request(tmp_path: Path, max_cells: int) -> WorldRequest:
+    area = _write(tmp_path / "area.geojson", [AREA])
+    land = _write(tmp_path / "land.geojson", WALLS)
+    return WorldRequest(area=area, charts=(land,), grid=GridParams(resolution_m=20.0, margin_m=250.0, max_cells=max_cells), safety_m=5.0)
+
+
+def test_the_grid_is_widened_on_the_one_side_where_the_water_joins(tmp_path: Path) -> None:
+    # Every side widened by 1 km would exceed the budget; the west side alone fits.
+    req = _request(tmp_path, max_cells=50_000)
+    narrow = load_world(req, widen=False)
+    water, reach = narrow.world.water_cells
+    assert reach < 0.85 * water
+    loaded = load_world(req)
+    water, reach = loaded.world.water_cells
+    assert reach >= 0.99 * water
+    assert loaded.spec.cells <= 50_000
+    west, south, east, north = loaded.spec.bounds
+    minx, miny, maxx, maxy = loaded.area_local.bounds
+    assert minx - west >= 1000.0 - 20.0
+    for margin in (miny - south, east - maxx, north - maxy):
+        assert margin == pytest.approx(250.0, abs=20.0)
+    assert any("on the west" in n for n in loaded.notes)
+
+
+def test_a_budget_that_allows_it_widens_every_side_as_before(tmp_path: Path) -> None:
+    loaded = load_world(_request(tmp_path, max_cells=200_000))
+    water, reach = loaded.world.water_cells
+    assert reach >= 0.99 * water
+    west, south, east, north = loaded.spec.bounds
+    minx, miny, maxx, maxy = loaded.area_local.bounds
+    for margin in (minx - west, miny - south, east - maxx, north - maxy):
+        assert margin == pytest.approx(1000.0, abs=20.0)
+    assert any("margin widened to 1000 m:" in n for n in loaded.notes)
