@@ -5,11 +5,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
+import shapely
 from pyproj import Transformer
 from shapely.geometry import box, mapping
 from shapely.geometry.base import BaseGeometry
-from shapely.ops import transform
 
 from usvplan.io.inputs import WorldRequest, load_world
 from usvplan.params import GridParams
@@ -29,7 +30,10 @@ WALLS = [
 def _write(path: Path, geoms: list[BaseGeometry]) -> str:
     """The geometries (UTM 51N metres) as a GeoJSON file in longitude and latitude."""
     to_ll = Transformer.from_crs("EPSG:32651", "EPSG:4326", always_xy=True)
-    feats = [{"type": "Feature", "properties": {}, "geometry": mapping(transform(to_ll.transform, g.segmentize(100.0)))} for g in geoms]
+    def lonlat(c: np.ndarray) -> np.ndarray:  # type: ignore[type-arg]
+        return np.column_stack(to_ll.transform(c[:, 0], c[:, 1]))
+
+    feats = [{"type": "Feature", "properties": {}, "geometry": mapping(shapely.transform(g.segmentize(100.0), lonlat))} for g in geoms]
     path.write_text(json.dumps({"type": "FeatureCollection", "features": feats}))
     return str(path)
 
