@@ -30,6 +30,7 @@ import numpy as np
 import rasterio.features
 import shapely
 from shapely.geometry import shape
+from shapely.geometry.base import BaseGeometry
 
 from usvplan.coverage import CoverageMeter
 from usvplan.geometry import Points, length
@@ -46,11 +47,15 @@ ROOT = Path(__file__).resolve().parent.parent
 S = 283.0
 
 
-def ring_pieces(world: GridWorld, finder: PathFinder, insets: list[float]) -> list[L._Piece]:
-    """The water's boundary eroded by each inset (metres), as tour pieces; segments not clear on the grid are dropped."""
+def water_of(world: GridWorld) -> BaseGeometry:
+    """The area's reachable water as polygons, metres (local CRS)."""
+    shapes = rasterio.features.shapes(world.searchable.view(np.uint8), mask=world.searchable, transform=world.spec.transform)
+    return shapely.union_all([shape(g) for g, v in shapes if v == 1])
+
+
+def ring_pieces(world: GridWorld, water: BaseGeometry, finder: PathFinder, insets: list[float]) -> list[L._Piece]:
+    """``water``'s boundary eroded by each inset (metres), as tour pieces; segments not clear on the grid are dropped."""
     spec = world.spec
-    shapes = rasterio.features.shapes(world.searchable.view(np.uint8), mask=world.searchable, transform=spec.transform)
-    water = shapely.union_all([shape(g) for g, v in shapes if v == 1])
     out = []
     for inset in insets:
         inner = water.buffer(-inset, quad_segs=4).simplify(spec.resolution / 2.0)
@@ -86,19 +91,6 @@ def _pieces_of_ring(pts: Points, finder: PathFinder) -> list[L._Piece]:
     ]
 
 
-def _parts(pieces: list[L._Piece], order: list[tuple[int, int]], finder: PathFinder) -> list[L.Part]:
-    parts: list[L.Part] = []
-    pos = None
-    for k, v in order:
-        for kind, st, pts in pieces[k].ways[v]:
-            here = (float(pts[0, 0]), float(pts[0, 1]))
-            if pos is not None:
-                parts.append(L.Part("way", L._way_points(finder, pos, here)))
-            parts.append(L.Part("point" if kind == "gap" else "lane", pts, stretch=st))
-            pos = (float(pts[-1, 0]), float(pts[-1, 1]))
-    return parts
-
-
 def toured(world: GridWorld, finder: PathFinder, pieces: list[L._Piece]) -> tuple[float, float]:
     """Length (metres) and coverage (%) of the pieces toured, with the layout's gap rounds."""
     radius = S / 2.0
@@ -108,14 +100,14 @@ def toured(world: GridWorld, finder: PathFinder, pieces: list[L._Piece]) -> tupl
         meter = CoverageMeter(world, S, radius, "swath", target=target, sweep_width_m=S)
         return meter, meter.add(np.vstack([p.points for p in parts]))
 
-    parts = _parts(pieces, L._order(pieces, finder, None)[0], finder)
+    parts = L._parts(pieces, L._order(pieces, finder, None)[0], finder, None)
     for _ in range(L.GAP_ROUNDS):
         meter, cov = measure(parts)
         extra = L._gap_pieces(world, cov, meter, parts, None)  # type: ignore[arg-type]
         if not extra:
             break
         pieces = pieces + extra
-        parts = _parts(pieces, L._order(pieces, finder, None)[0], finder)
+        parts = L._parts(pieces, L._order(pieces, finder, None)[0], finder, None)
     _, cov = measure(parts)
     return float(sum(length(p.points) for p in parts)), float(cov.percent)  # type: ignore[attr-defined]
 
@@ -134,12 +126,11 @@ def run(name: str) -> list[str]:
     laid = sum(np.hypot(leg.end[0] - leg.start[0], leg.end[1] - leg.start[1]) for leg in plan.legs)
     rows.append(("layout", laid, plan.planned_coverage_pct or 0.0, time.perf_counter() - t))
     t = time.perf_counter()
-    rings = ring_pieces(world, finder, [S / 2.0 + k * S for k in range(200)])
+    water = water_of(world)
+    rings = ring_pieces(world, water, finder, [S / 2.0 + k * S for k in range(200)])
     rows.append(("rings", *toured(world, finder, rings), time.perf_counter() - t))
     t = time.perf_counter()
-    head = ring_pieces(world, finder, [S / 2.0])
-    shapes = rasterio.features.shapes(world.searchable.view(np.uint8), mask=world.searchable, transform=world.spec.transform)
-    water = shapely.union_all([shape(g) for g, v in shapes if v == 1])
+    head = ring_pieces(world, water, finder, [S / 2.0])
     # The lanes run only inside the headland ring: the navigable water in the area, less the outer band.
     world.__dict__["navigable_in_area"] = world.navigable & world.area_mask & world.spec.rasterize(water.buffer(-S / 2.0 + 1.0))
     best = None

@@ -20,7 +20,7 @@ from usvplan.crs import WGS84, parse_crs, utm_crs_for
 from usvplan.datum import Datum
 from usvplan.errors import AreaOnLandError, FileInputError, GridTooLargeError
 from usvplan.grid.components import cut_off_at_edge
-from usvplan.grid.spec import GridSpec, grid_spec_for
+from usvplan.grid.spec import GridSpec, cells_for, grid_spec_for
 from usvplan.io.charts import read_charts
 from usvplan.io.vector import AreaInput, read_area
 from usvplan.params import (
@@ -206,8 +206,7 @@ def _joining_grid(req: WorldRequest, area_input: AreaInput, area_local: BaseGeom
     res = req.grid.resolution_m
     # One trial resolution for every margin, coarse enough for the widest
     # (connectivity only: a channel it closes is found again at full resolution).
-    widest = dataclasses.replace(req.grid, margin_m=max(WIDER_MARGINS_M), max_cells=2**62)
-    cells = grid_spec_for(area_local, widest, crs).cells
+    cells = cells_for(area_local, dataclasses.replace(req.grid, margin_m=max(WIDER_MARGINS_M)), crs)
     coarse_res = res * max(2.0, math.ceil(math.sqrt(cells / COARSE_TRIAL_CELLS)))
     coarse = dataclasses.replace(req.grid, resolution_m=coarse_res, max_cells=4 * COARSE_TRIAL_CELLS)
 
@@ -236,7 +235,7 @@ def _joining_grid(req: WorldRequest, area_input: AreaInput, area_local: BaseGeom
 
 
 def _fits(area_local: BaseGeometry, grid: GridParams, crs: CRS) -> bool:
-    return grid_spec_for(area_local, dataclasses.replace(grid, max_cells=2**62), crs).cells <= grid.max_cells
+    return cells_for(area_local, grid, crs) <= grid.max_cells
 
 
 def _share_reached(req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS, grid: GridParams) -> float:

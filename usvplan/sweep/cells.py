@@ -182,7 +182,7 @@ def _runs(spec: GridSpec, ok_flat: FlatMask, nav_flat: FlatMask, frame: Frame, s
 
 def _flat_at(spec: GridSpec, flat: FlatMask, rows: npt.NDArray[np.int64], cols: npt.NDArray[np.int64]) -> FlatMask:
     """``flat`` at cells ``(rows, cols)``, False off the grid."""
-    inside = (rows >= 0) & (rows < spec.rows) & (cols >= 0) & (cols < spec.cols)
+    inside = spec.contains_rc(rows, cols)
     idx = np.where(inside, rows * spec.cols + cols, 0)
     return inside & flat[idx]
 
