@@ -5,8 +5,12 @@ coast passes), each of which can be sailed in a few ways ("variants", an
 entry and an exit endpoint). :func:`usvplan.order.tour.solve` chooses the
 order of the clusters and one variant each, so that the transits between
 them are short: an open generalised travelling salesman path from the start.
+Where every cluster is a place or a reversible pair (the layout's lane
+stretches and gap points), :func:`usvplan.order.lkh.best_tour` also asks
+LKH and keeps the shorter tour.
 """
 
+from usvplan.order.lkh import best_tour, lkh_tour
 from usvplan.order.tour import Tour, TourProblem, solve, tour_cost
 
-__all__ = ["Tour", "TourProblem", "solve", "tour_cost"]
+__all__ = ["Tour", "TourProblem", "best_tour", "lkh_tour", "solve", "tour_cost"]

@@ -5,9 +5,9 @@ line of the pattern is cut into stretches of the area's navigable water
 (charted obstacles expanded by the safety distance; :mod:`usvplan.sweep.cells`),
 all on the same lines S apart, so that nothing overlaps and no strip is
 left between neighbouring stretches. The stretches are then ordered as a
-generalised TSP (:mod:`usvplan.order.tour`): each stretch is a cluster
-sailed one way or the other, the cost between two ends the distance through
-the navigable water (:func:`usvplan.grid.paths.geodesic_distances`). The
+generalised TSP (:func:`usvplan.order.best_tour`: the shorter of the local
+search's tour and LKH's): each stretch is a cluster sailed one way or the
+other, the cost between two ends the distance through the navigable water (:func:`usvplan.grid.paths.geodesic_distances`). The
 solver finds the boustrophedon where the water allows it (neighbouring
 stretches joined by a turn of about S) and the short transits where it does
 not. Decomposing the water into boustrophedon cells first and ordering the
@@ -41,7 +41,7 @@ from usvplan.geometry import XY, Mask, Points, length
 from usvplan.grid.dilate import near_within
 from usvplan.grid.follow import FollowGrid
 from usvplan.grid.paths import PathFinder, geodesic_distances
-from usvplan.order import TourProblem, solve
+from usvplan.order import TourProblem, best_tour
 from usvplan.sweep.base import Lane, Leg, LegKind, SweepParams, SweepPlan
 from usvplan.sweep.cells import Cell, Stretch, decompose, stretches
 from usvplan.sweep.frame import Frame, frame_for
@@ -183,7 +183,9 @@ def _lay(
     if not gaps:
         return _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate)
     for k in range(MAX_GAP_ROUNDS):
-        meter = CoverageMeter(world, 2.0 * radius, radius, "swath", target=target, sweep_width_m=2.0 * radius)
+        # The rounds past the first ones, for what is left below the aim, take smaller patches too.
+        least = radius**2 / 4.0 if k < GAP_ROUNDS else radius**2 * LATE_PATCH_RADII2
+        meter = CoverageMeter(world, 2.0 * radius, radius, "swath", min_missed_m2=least, target=target, sweep_width_m=2.0 * radius)
         cov = meter.add(np.vstack([p.points for p in parts]))
         if k >= GAP_ROUNDS and cov.percent >= GAP_AIM_PCT:
             break
@@ -202,9 +204,12 @@ def _lay(
 GAP_ROUNDS = 2
 #: More rounds, up to this many, while the laid route searches less than :data:`GAP_AIM_PCT`...
 MAX_GAP_ROUNDS = 3
-#: ...of the water: the sailed route loses up to about half a point to turning on arcs at coarse
-#: cells, and is to keep 99 %.
-GAP_AIM_PCT = 99.5
+#: ...of the water: the sailed route loses up to about 0.6 of a point to turning on arcs at coarse
+#: cells (and to slivers between lanes where S is a hair over the sweep width), and is to keep 99 %.
+GAP_AIM_PCT = 99.7
+#: Those later rounds visit patches down to this many squared footprint radii (the first ones: 1/4,
+#: the coverage meter's default): by then the large patches are visited.
+LATE_PATCH_RADII2 = 0.125
 
 #: Lane directions tried when none is given, degrees apart (on the grid).
 DIRECTION_STEP_DEG = 10.0
@@ -291,7 +296,7 @@ def _order(pieces: list[_Piece], finder: PathFinder, start: XY | None) -> tuple[
         start_index = len(ends)
         ends.append(start)
     cost = geodesic_distances(finder, ends)
-    found = solve(TourProblem(cost=cost, variants=tuple(variants), start=start_index))
+    found = best_tour(TourProblem(cost=cost, variants=tuple(variants), start=start_index))
     return list(found.order), float(found.cost) if math.isfinite(found.cost) else None
 
 
