@@ -129,3 +129,23 @@ def test_gap_rounds_go_on_until_the_laid_route_searches_the_aim(dalian: LoadedWo
     assert bare.planned_coverage_pct < 99.5 <= aimed.planned_coverage_pct
     assert route_length(aimed) > route_length(bare)
     assert not any(leg.kind == "fill" for leg in bare.legs) and any(leg.kind == "fill" for leg in aimed.legs)
+
+
+def test_late_gap_rounds_take_smaller_patches(dalian: LoadedWorld, monkeypatch: pytest.MonkeyPatch) -> None:
+    import usvplan.sweep.layout as layout
+
+    params = SweepParams(spacing_m=283.0, angle_deg=0.0)
+    # Every round a late one, and never at the aim: the rounds differ only in the patches they take.
+    monkeypatch.setattr(layout, "GAP_ROUNDS", 0)
+    monkeypatch.setattr(layout, "GAP_AIM_PCT", 100.0)
+    late = layout.LATE_PATCH_RADII2
+    got = {}
+    for share in (0.25, late):
+        monkeypatch.setattr(layout, "LATE_PATCH_RADII2", share)
+        plan = cell_layout(dalian.area_local, dalian.world, params, 141.5)
+        assert plan.planned_coverage_pct is not None
+        got[share] = (sum(leg.kind == "fill" for leg in plan.legs), plan.planned_coverage_pct)
+    coarse, fine = got[0.25], got[late]
+    # Smaller patches: more of them visited, more of the water searched.
+    assert fine[0] > coarse[0]
+    assert fine[1] > coarse[1]

@@ -7,11 +7,12 @@ all on the same lines S apart, so that nothing overlaps and no strip is
 left between neighbouring stretches. The stretches are then ordered as a
 generalised TSP (:func:`usvplan.order.best_tour`: the shorter of the local
 search's tour and LKH's): each stretch is a cluster sailed one way or the
-other, the cost between two ends the distance through the navigable water (:func:`usvplan.grid.paths.geodesic_distances`). The
-solver finds the boustrophedon where the water allows it (neighbouring
-stretches joined by a turn of about S) and the short transits where it does
-not. Decomposing the water into boustrophedon cells first and ordering the
-cells (:func:`usvplan.sweep.cells.decompose`, ``tour="cells"``) was measured
+other, the cost between two ends the distance through the navigable water
+(:func:`usvplan.grid.paths.geodesic_distances`). The solver finds the
+boustrophedon where the water allows it (neighbouring stretches joined by a
+turn of about S) and the short transits where it does not. Decomposing the
+water into boustrophedon cells first and ordering the cells
+(:func:`usvplan.sweep.cells.decompose`, ``tour="cells"``) was measured
 against this and gives longer routes: a cell's corners fix where it can be
 left, where the stretch tour chooses freely (``docs/benchmarks.md``).
 
