@@ -28,6 +28,7 @@ Deterministic: one run, seed 1.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -72,14 +73,13 @@ def lkh_tour(problem: TourProblem, max_trials: int = LKH_TRIALS) -> Tour | None:
     places = _places(problem)
     if places is None or len(problem.variants) < MIN_CLUSTERS:
         return None
-    nodes, partner = places
-    text = _problem_text(problem, nodes, partner)
+    text = _problem_text(problem, places)
     if text is None:
         return None
     period = "" if LKH_INITIAL_PERIOD is None else f"INITIAL_PERIOD = {LKH_INITIAL_PERIOD}\n"
     params = f"RUNS = 1\nSEED = 1\nPRECISION = 1\nMAX_TRIALS = {int(max_trials)}\n{period}PROBLEM_FILE = :stdin:\n"
     cycle = [v - 1 for v in _elkai.solve_problem(params, text)]
-    order = _order(problem, cycle, nodes, partner)
+    order = _order(problem, cycle, places)
     return None if order is None else Tour(order, tour_cost(problem, order))
 
 
@@ -87,32 +87,47 @@ def _same_place(cost: FloatArray, a: int, b: int) -> bool:
     return a == b or (np.array_equal(cost[a], cost[b]) and np.array_equal(cost[:, a], cost[:, b]))
 
 
-def _places(problem: TourProblem) -> tuple[list[int], dict[int, int]] | None:
-    """The places (an endpoint index each, the start last when there is one) and each pair place's partner, by node."""
+@dataclass(frozen=True)
+class _Places:
+    """The TSP's places: an endpoint index each (the start last when there is one; the dummy after them).
+
+    ``partner`` is each pair place's partner, ``cluster`` each place's cluster (the start's: none).
+    """
+
+    nodes: list[int]
+    partner: dict[int, int]
+    cluster: list[int]
+
+
+def _places(problem: TourProblem) -> _Places | None:
+    """The problem's places, or ``None`` when a cluster is neither one place nor a reversible pair."""
     cost = problem.cost
     nodes: list[int] = []
     partner: dict[int, int] = {}
-    for vs in problem.variants:
+    cluster: list[int] = []
+    for c, vs in enumerate(problem.variants):
         (a, b) = vs[0]
         if len(vs) == 1 and _same_place(cost, a, b):
             nodes.append(a)
+            cluster.append(c)
         elif len(vs) == 2 and _same_place(cost, vs[1][0], b) and _same_place(cost, vs[1][1], a) and not _same_place(cost, a, b):
             partner[len(nodes)], partner[len(nodes) + 1] = len(nodes) + 1, len(nodes)
             nodes += [a, b]
+            cluster += [c, c]
         else:
             return None
     if problem.start is not None:
         nodes.append(problem.start)
-    return nodes, partner
+    return _Places(nodes, partner, cluster)
 
 
-def _problem_text(problem: TourProblem, nodes: list[int], partner: dict[int, int]) -> str | None:
+def _problem_text(problem: TourProblem, places: _Places) -> str | None:
     """The symmetric TSP over the places and the dummy (the last), in metres, as TSPLIB text.
 
     ``None`` when its tours could overflow LKH's 32-bit costs (the local search then stands).
     """
-    n = len(nodes) + 1
-    sub = problem.cost[np.ix_(nodes, nodes)]
+    n = len(places.nodes) + 1
+    sub = problem.cost[np.ix_(places.nodes, places.nodes)]
     both = np.isfinite(sub) & np.isfinite(sub.T)
     sym = np.where(both, 0.5 * (sub + sub.T), np.inf)
     finite = sym[np.isfinite(sym)]
@@ -123,7 +138,7 @@ def _problem_text(problem: TourProblem, nodes: list[int], partner: dict[int, int
     w = np.zeros((n, n), dtype=np.int64)
     w[:-1, :-1] = np.rint(sym).astype(np.int64)
     fixed = np.zeros((n, n), dtype=bool)
-    for i, j in partner.items():
+    for i, j in places.partner.items():
         fixed[i, j] = True
     if problem.start is not None:
         fixed[n - 1, n - 2] = fixed[n - 2, n - 1] = True
@@ -139,9 +154,10 @@ def _problem_text(problem: TourProblem, nodes: list[int], partner: dict[int, int
     return f"{head}{rows}\nEOF\n"
 
 
-def _order(problem: TourProblem, cycle: list[int], nodes: list[int], partner: dict[int, int]) -> tuple[tuple[int, int], ...] | None:
+def _order(problem: TourProblem, cycle: list[int], places: _Places) -> tuple[tuple[int, int], ...] | None:
     """The LKH cycle read as (cluster, variant) steps, ``None`` when it broke a fixed edge."""
-    dummy = len(nodes)
+    partner = places.partner
+    dummy = len(places.nodes)
     k = cycle.index(dummy)
     path = cycle[k + 1 :] + cycle[:k]
     if problem.start is not None:
@@ -151,21 +167,18 @@ def _order(problem: TourProblem, cycle: list[int], nodes: list[int], partner: di
         if path[0] != start:
             return None
         path = path[1:]
-    cluster_of: list[int] = []
-    for c, vs in enumerate(problem.variants):
-        cluster_of += [c] * (1 if len(vs) == 1 else 2)
     order: list[tuple[int, int]] = []
     i = 0
     while i < len(path):
         node = path[i]
         if node not in partner:
-            order.append((cluster_of[node], 0))
+            order.append((places.cluster[node], 0))
             i += 1
             continue
         if i + 1 >= len(path) or path[i + 1] != partner[node]:
             return None
         # The pair's first place is the entry of variant 0.
-        order.append((cluster_of[node], 0 if partner[node] > node else 1))
+        order.append((places.cluster[node], 0 if partner[node] > node else 1))
         i += 2
     return tuple(order)
 

@@ -184,8 +184,9 @@ def _lay(
     if not gaps:
         return _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate)
     for k in range(MAX_GAP_ROUNDS):
-        # The rounds past the first ones, for what is left below the aim, take smaller patches too.
-        least = radius**2 / 4.0 if k < GAP_ROUNDS else radius**2 * LATE_PATCH_RADII2
+        # The rounds past the first ones, for what is left below the aim, take smaller patches too
+        # (the first ones: the meter's own least patch).
+        least = None if k < GAP_ROUNDS else radius**2 * LATE_PATCH_RADII2
         meter = CoverageMeter(world, 2.0 * radius, radius, "swath", min_missed_m2=least, target=target, sweep_width_m=2.0 * radius)
         cov = meter.add(np.vstack([p.points for p in parts]))
         if k >= GAP_ROUNDS and cov.percent >= GAP_AIM_PCT:
