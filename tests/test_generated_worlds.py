@@ -162,6 +162,8 @@ def test_the_default_plan_on_generated_worlds(world_def) -> None:  # type: ignor
     for lane in m.plan.lanes:
         if lane.skipped is not None:
             assert f"lane {lane.number} skipped" in said
+    # Water the route misses, in patches drawn on the map, is a shortfall the report warns of.
+    assert (m.coverage.missed_count > 0) == ("not searched by the route" in said)
     # The safety distance, on the true geometry.
     everything = shapely.union_all(land + unknown) if land or unknown else GeometryCollection()
     if not everything.is_empty:

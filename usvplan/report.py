@@ -412,6 +412,10 @@ def _coverage_warnings(m: Mission) -> list[str]:
     if s > w * 1.001:
         out.append(f"the track spacing {s:g} m is wider than the sweep width {w:.1f} m: coverage factor "
                    f"C = {w / s:.2f}, strips between the lanes are not searched")
+    if cov.missed_count:
+        share = 100.0 * cov.missed_m2 / cov.reachable_water_m2 if cov.reachable_water_m2 > 0 else 0.0
+        out.append(f"{cov.missed_m2 / 1e6:.3f} km2 ({share:.2f} %) of the water to search is not searched by the route: "
+                   f"{cov.missed_count} patch(es) drawn on the map, the largest {cov.missed_largest_m2 / 1e6:.3f} km2")
     water = cov.reachable_water_m2 + cov.unreachable_water_m2 + cov.out_of_reach_m2
     for figure, what in (
         (cov.unreachable_water_m2, "is cut off from the area's sea on the chart(s) and not searched"),
