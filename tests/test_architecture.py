@@ -11,7 +11,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "usvplan"
 
 #: The layers, bottom first. A module may import only modules of layers below its own.
 LAYERS: list[set[str]] = [
-    {"usvplan", "usvplan.errors", "usvplan.units", "usvplan.geometry", "usvplan.timing"},
+    {"usvplan", "usvplan.errors", "usvplan.units", "usvplan.geometry", "usvplan.timing", "usvplan.forked"},
     {"usvplan.params", "usvplan.crs"},
     {"usvplan.datum"},
     {"usvplan.chart", "usvplan.grid.spec", "usvplan.grid.components", "usvplan.order.tour"},

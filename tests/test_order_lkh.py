@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from usvplan.order import TourProblem, best_tour, lkh_tour, solve, tour_cost
-from usvplan.order.lkh import _places
+from usvplan.order.lkh import _fixed_width, _places
 
 from .test_order_tour import brute_force, euclidean
 
@@ -81,6 +81,13 @@ def test_best_tour_is_never_longer_than_the_local_search(seed: int) -> None:
     own, best = solve(problem), best_tour(problem)
     assert best.cost <= own.cost
     assert sorted(c for c, _ in best.order) == list(range(len(problem.variants)))
+
+
+def test_fixed_width_costs_read_back_as_the_matrix() -> None:
+    w = np.array([[0, 7, 123456], [7, 0, 10], [123456, 10, 0]], dtype=np.int32)
+    text = _fixed_width(w)
+    assert [int(x) for x in text.split()] == w.ravel().tolist()
+    assert text.split()[1] == "000007"
 
 
 def test_lkh_is_shorter_than_the_local_search_on_lanes_cut_by_islands() -> None:

@@ -31,6 +31,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from usvplan.order.tour import FloatArray, Tour, TourProblem, solve, tour_cost
 
@@ -148,10 +149,27 @@ def _problem_text(problem: TourProblem, places: _Places) -> str | None:
     np.fill_diagonal(w, 0)
     if n * int(w.max()) >= 2**31:
         return None
-    # One stream of numbers (TSPLIB needs no line per row); elkai reads only full matrices from text.
-    rows = " ".join(map(str, w.ravel().tolist()))
+    # elkai reads only full matrices from text: one stream of numbers (TSPLIB needs no line per row).
+    rows = _fixed_width(w.astype(np.int32))
     head = f"TYPE : TSP\nDIMENSION : {n}\nEDGE_WEIGHT_TYPE : EXPLICIT\nEDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n"
     return f"{head}{rows}\nEOF\n"
+
+
+def _fixed_width(w: npt.NDArray[np.int32]) -> str:
+    """Non-negative integers as one line of zero-padded decimals, one space after each.
+
+    LKH reads them as decimal (leading zeros change nothing); written by
+    numpy, a matrix of a million costs takes a fraction of the time of
+    ``str`` on each.
+    """
+    flat = w.ravel()
+    width = len(str(int(flat.max()))) if flat.size else 1
+    out = np.full((flat.size, width + 1), ord(" "), dtype=np.uint8)
+    rest = flat.copy()
+    for k in range(width - 1, -1, -1):
+        rest, digit = np.divmod(rest, 10)
+        out[:, k] = digit + ord("0")
+    return out.tobytes().decode("ascii")
 
 
 def _order(problem: TourProblem, cycle: list[int], places: _Places) -> tuple[tuple[int, int], ...] | None:

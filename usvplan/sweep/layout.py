@@ -28,6 +28,7 @@ Frames: metres in the local CRS; bearings in degrees clockwise from grid north.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 from typing import Literal
@@ -38,6 +39,7 @@ from shapely.geometry.base import BaseGeometry
 from usvplan.coverage import Coverage, CoverageMeter
 from usvplan.errors import PlanningError
 from usvplan.fill import gap_targets
+from usvplan.forked import side_by_side
 from usvplan.geometry import XY, Mask, Points, length
 from usvplan.grid.dilate import near_within
 from usvplan.grid.follow import FollowGrid
@@ -114,15 +116,17 @@ def cell_layout(
     finder = PathFinder(FollowGrid(world.spec, world.navigable, edge_band_m=world.safety_m))
     start = params.start if params.start is not None and finder.grid.free_at(*params.start) else None
     radius = footprint_radius_m if footprint_radius_m is not None else params.spacing_m / 2.0
-    best: _Laid | None = None
     # The water the route is to search: within its footprint of the navigable water.
     target = near_within(world.navigable, world.searchable, radius, world.spec.resolution) if gaps else world.searchable
-    for frame, lines in _directions(area, world, params, finder):
-        laid = _lay(world, frame, lines, finder, start, radius, target, params.spacing_m, tour, gaps)
-        if best is None or laid.length_m < best.length_m:
-            best = laid
-    if best is None:
+    tasks = [
+        functools.partial(_lay, world, frame, lines, finder, start, radius, target, params.spacing_m, tour, gaps)
+        for frame, lines in _directions(area, world, params, finder)
+    ]
+    if not tasks:
         raise PlanningError("no lane of the pattern has navigable water inside the search area")
+    # The directions are independent and each takes seconds: laid at once where there are cores for it.
+    laid = side_by_side(tasks)
+    best = min(laid, key=lambda one: one.length_m)
     frame, lines = best.frame, best.lines
     lanes, legs, cells = _legs(best.parts, frame, params.spacing_m)
     # The search begins where the route does, or, from a launch position, where its first transit ends.

@@ -1,0 +1,69 @@
+"""Tasks side by side in forked children: the results a sequential run gives, whatever a child does."""
+
+from __future__ import annotations
+
+import os
+import threading
+
+import pytest
+
+from usvplan.forked import can_fork, side_by_side
+
+needs_fork = pytest.mark.skipif(not can_fork(), reason="forking needs two cores and the fork start method")
+
+
+def _pid() -> int:
+    return os.getpid()
+
+
+@needs_fork
+def test_the_tasks_after_the_first_run_in_children() -> None:
+    parent = os.getpid()
+    pids = side_by_side([_pid, _pid, _pid, _pid])
+    assert pids[0] == parent and pids[2] == parent
+    assert pids[1] != parent and pids[3] != parent
+
+
+def test_results_come_back_in_order_and_equal_a_sequential_run() -> None:
+    tasks = [lambda k=k: [k] * k for k in range(5)]
+    assert side_by_side(tasks) == [task() for task in tasks] == [[k] * k for k in range(5)]
+
+
+@needs_fork
+def test_a_task_failing_in_its_child_is_run_again_here() -> None:
+    parent = os.getpid()
+
+    def only_here() -> str:
+        if os.getpid() != parent:
+            raise RuntimeError("in the child")
+        return "here"
+
+    def killed_there() -> str:
+        if os.getpid() != parent:
+            os._exit(3)
+        return "again"
+
+    assert side_by_side([_pid, only_here]) == [parent, "here"]
+    assert side_by_side([_pid, killed_there]) == [parent, "again"]
+
+
+def test_an_error_is_raised_as_a_sequential_run_raises_it() -> None:
+    def fails() -> int:
+        raise ValueError("the task's own error")
+
+    with pytest.raises(ValueError, match="the task's own error"):
+        side_by_side([_pid, fails])
+
+
+def test_no_fork_beside_another_thread_or_with_one_worker() -> None:
+    parent = os.getpid()
+    assert side_by_side([_pid, _pid], workers=1) == [parent, parent]
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait)
+    other.start()
+    try:
+        assert not can_fork()
+        assert side_by_side([_pid, _pid]) == [parent, parent]
+    finally:
+        stop.set()
+        other.join()

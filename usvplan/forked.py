@@ -1,0 +1,105 @@
+"""Independent computations run side by side in forked processes, where that is safe.
+
+The chart-aware layout lays two lane directions in full and keeps the
+shorter route; each takes seconds, and neither needs the other. On a
+machine with two cores they run at once: the first in this process, the
+others in children forked from it, which share its memory (the grid
+world is not copied or pickled) and send back only their result.
+
+Forking is only done where it is safe and useful: on a platform with
+``fork``, with more than one core available to the process, from a
+process running a single thread (a fork copies no other thread, and a lock
+one of them held would stay locked in the child) and not itself a daemon
+(a fleet's worker process). Otherwise the tasks run one after the other.
+Whatever happens in a child (an error, a kill), its task is run again here,
+so the result, and any error raised, is the one a sequential run gives.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import threading
+from collections.abc import Callable, Sequence
+from multiprocessing.connection import Connection
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+
+
+def usable_cores() -> int:
+    """The cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def can_fork() -> bool:
+    """Whether tasks may run in forked children here (see the module's description)."""
+    return (
+        "fork" in multiprocessing.get_all_start_methods()
+        and usable_cores() > 1
+        and threading.active_count() == 1
+        and not multiprocessing.current_process().daemon
+    )
+
+
+def side_by_side(tasks: Sequence[Callable[[], T]], workers: int = 2) -> list[T]:
+    """Each task's result, in order; up to ``workers`` of them computed at once.
+
+    Parameters
+    ----------
+    tasks
+        Functions of no argument whose results can be pickled. They must
+        not depend on each other's side effects: a child's are lost.
+    workers
+        How many run at once, this process included (1: one after the other).
+    """
+    if workers < 2 or len(tasks) < 2 or not can_fork():
+        return [task() for task in tasks]
+    out: list[T] = []
+    for k in range(0, len(tasks), workers):
+        out += _batch(tasks[k : k + workers])
+    return out
+
+
+def _batch(tasks: Sequence[Callable[[], T]]) -> list[T]:
+    ctx = multiprocessing.get_context("fork")
+    children = []
+    try:
+        for task in tasks[1:]:
+            recv, send = ctx.Pipe(duplex=False)
+            proc = ctx.Process(target=_child, args=(task, send), daemon=True)
+            proc.start()
+            send.close()
+            children.append((proc, recv))
+        first = tasks[0]()
+        return [first] + [_result(task, recv) for task, (_, recv) in zip(tasks[1:], children)]
+    finally:
+        for proc, recv in children:
+            recv.close()
+            if proc.is_alive():
+                proc.terminate()
+            proc.join()
+
+
+def _child(task: Callable[[], Any], send: Connection) -> None:
+    # Nothing escapes: the parent runs a failed task again, and raises its error there.
+    try:
+        send.send(("ok", task()))
+    except BaseException:
+        try:
+            send.send(("failed", None))
+        except BaseException:
+            pass
+    finally:
+        send.close()
+
+
+def _result(task: Callable[[], T], recv: Connection) -> T:
+    try:
+        status, value = recv.recv()
+    except (EOFError, OSError):
+        status, value = "failed", None
+    return value if status == "ok" else task()
