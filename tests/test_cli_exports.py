@@ -187,6 +187,8 @@ def test_area_from_stdin_and_geojson_to_stdout() -> None:
     fc: dict[str, Any] = json.loads(proc.stdout)
     assert any(f["properties"]["kind"] == "route" for f in fc["features"])
     assert "coverage" in proc.stderr and "<stdin>" not in proc.stdout
+    # The layout's second direction is laid in a forked child: nothing of it reaches stderr.
+    assert "Traceback" not in proc.stderr
 
 
 def test_a_closed_pipe_stops_quietly() -> None:

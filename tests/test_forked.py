@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import os
+import signal
 import threading
+import time
 
 import pytest
 
@@ -67,3 +69,28 @@ def test_no_fork_beside_another_thread_or_with_one_worker() -> None:
     finally:
         stop.set()
         other.join()
+
+
+@needs_fork
+def test_children_are_stopped_quietly_when_the_parent_fails(capfd: pytest.CaptureFixture[str]) -> None:
+    def handler(signum: int, frame: object) -> None:
+        # Were a child to keep it, it would say so and sleep on, and the parent would wait for it.
+        os.write(2, b"the parent's handler ran\n")
+
+    def slow() -> int:
+        time.sleep(60)
+        return 1
+
+    def fails() -> int:
+        raise ValueError("the first task fails")
+
+    before = signal.signal(signal.SIGTERM, handler)
+    try:
+        t = time.monotonic()
+        with pytest.raises(ValueError, match="first task"):
+            side_by_side([fails, slow])
+        assert time.monotonic() - t < 30
+    finally:
+        signal.signal(signal.SIGTERM, before)
+    err = capfd.readouterr().err
+    assert "Traceback" not in err and "handler" not in err

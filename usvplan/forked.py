@@ -13,18 +13,27 @@ one of them held would stay locked in the child) and not itself a daemon
 (a fleet's worker process). Otherwise the tasks run one after the other.
 Whatever happens in a child (an error, a kill), its task is run again here,
 so the result, and any error raised, is the one a sequential run gives.
+A child takes none of the parent's signal handlers: the parent stops it
+with SIGTERM (when the parent fails or is stopped itself) and it dies
+quietly; an interrupt is left to the parent.
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import threading
 from collections.abc import Callable, Sequence
 from multiprocessing.connection import Connection
 from typing import Any, TypeVar
 
 T = TypeVar("T")
+
+#: How long a child that has sent its result is given to exit, seconds.
+EXIT_WAIT_S = 10.0
+#: The signals held while a child starts.
+_HELD = {signal.SIGTERM, signal.SIGINT}
 
 
 def usable_cores() -> int:
@@ -70,12 +79,21 @@ def _batch(tasks: Sequence[Callable[[], T]]) -> list[T]:
     try:
         for task in tasks[1:]:
             recv, send = ctx.Pipe(duplex=False)
-            proc = ctx.Process(target=_child, args=(task, send), daemon=True)
-            proc.start()
+            # Held until the child has its own handlers (a stop sent at once waits for them).
+            mask = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
+            proc = ctx.Process(target=_child, args=(task, send, mask), daemon=True)
+            try:
+                proc.start()
+            finally:
+                signal.pthread_sigmask(signal.SIG_SETMASK, mask)
             send.close()
             children.append((proc, recv))
         first = tasks[0]()
-        return [first] + [_result(task, recv) for task, (_, recv) in zip(tasks[1:], children)]
+        out = [first] + [_result(task, recv) for task, (_, recv) in zip(tasks[1:], children)]
+        for proc, _ in children:
+            # It has sent its result; what is left is its exit (a child that hangs there is stopped below).
+            proc.join(timeout=EXIT_WAIT_S)
+        return out
     finally:
         for proc, recv in children:
             recv.close()
@@ -84,7 +102,12 @@ def _batch(tasks: Sequence[Callable[[], T]]) -> list[T]:
             proc.join()
 
 
-def _child(task: Callable[[], Any], send: Connection) -> None:
+def _child(task: Callable[[], Any], send: Connection, mask: set[signal.Signals]) -> None:
+    # The parent's handlers are not the child's: it is stopped by the parent (SIGTERM, quietly),
+    # and an interrupt is the parent's to handle.
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_SETMASK, mask)
     # Nothing escapes: the parent runs a failed task again, and raises its error there.
     try:
         send.send(("ok", task()))
