@@ -149,3 +149,31 @@ def test_late_gap_rounds_take_smaller_patches(dalian: LoadedWorld, monkeypatch: 
     # Smaller patches: more of them visited, more of the water searched.
     assert fine[0] > coarse[0]
     assert fine[1] > coarse[1]
+
+
+def test_directions_laid_side_by_side_give_the_sequential_route(tiny_world, monkeypatch: pytest.MonkeyPatch) -> None:  # type: ignore[no-untyped-def]
+    import os
+
+    import usvplan.forked as forked
+    import usvplan.sweep.layout as layout
+
+    world = world_of(tiny_world, [ISLAND])
+    # No direction given: the fewest-lanes one and the best of the others are both laid.
+    params = SweepParams(spacing_m=S)
+    pids: list[int] = []
+    lay = layout._lay
+
+    def laying(*args, **kwargs):  # type: ignore[no-untyped-def]
+        pids.append(os.getpid())
+        return lay(*args, **kwargs)
+
+    monkeypatch.setattr(layout, "_lay", laying)
+    if not forked.can_fork():
+        pytest.skip("forking needs two cores and the fork start method")
+    side = cell_layout(AREA, world, params)
+    # The child's call is not seen here: only this process's direction.
+    assert pids == [os.getpid()]
+    monkeypatch.setattr(forked, "can_fork", lambda: False)
+    alone = cell_layout(AREA, world, params)
+    assert len(pids) == 3
+    assert [(leg.kind, leg.start, leg.end) for leg in side.legs] == [(leg.kind, leg.start, leg.end) for leg in alone.legs]
