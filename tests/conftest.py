@@ -7,7 +7,13 @@ Coordinates are metres; the CRS (UTM 51N) only labels them.
 
 from __future__ import annotations
 
+import functools
+import inspect
+import multiprocessing
 import os
+import subprocess
+import sys
+import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -108,3 +114,34 @@ def tiny_world() -> WorldFactory:
         return build_world(area, [chart], spec, safety, clearance=clearance)
 
     return make
+
+
+def may_fork() -> bool:
+    """Whether this machine lets :mod:`usvplan.forked` fork at all (two cores, the fork start method)."""
+    from usvplan.forked import usable_cores
+
+    return usable_cores() > 1 and "fork" in multiprocessing.get_all_start_methods()
+
+
+def single_threaded(test: Callable[..., None]) -> Callable[..., None]:
+    """Run ``test`` in a fresh interpreter when this one runs other threads.
+
+    :mod:`usvplan.forked` forks only from a process running one thread, and
+    a test that used Dask leaves its threads running for good; the test is
+    then run again on its own (and must pass there).
+    """
+
+    @functools.wraps(test)
+    def wrapper(*args: object, **kwargs: object) -> None:
+        if threading.active_count() == 1 or os.environ.get("USVPLAN_TEST_ALONE"):
+            test(*args, **kwargs)
+            return
+        node = f"{inspect.getsourcefile(test)}::{test.__name__}"
+        proc = subprocess.run(
+            [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p", "no:warnings", node],
+            env={**os.environ, "USVPLAN_TEST_ALONE": "1"}, capture_output=True, text=True, check=False,
+        )
+        assert proc.returncode == 0, proc.stdout[-3000:]
+        assert " passed" in proc.stdout, proc.stdout[-3000:]
+
+    return wrapper

@@ -11,7 +11,9 @@ import pytest
 
 from usvplan.forked import can_fork, side_by_side
 
-needs_fork = pytest.mark.skipif(not can_fork(), reason="forking needs two cores and the fork start method")
+from .conftest import may_fork, single_threaded
+
+needs_fork = pytest.mark.skipif(not may_fork(), reason="forking needs two cores and the fork start method")
 
 
 def _pid() -> int:
@@ -19,6 +21,7 @@ def _pid() -> int:
 
 
 @needs_fork
+@single_threaded
 def test_the_tasks_after_the_first_run_in_children() -> None:
     parent = os.getpid()
     pids = side_by_side([_pid, _pid, _pid, _pid])
@@ -32,6 +35,7 @@ def test_results_come_back_in_order_and_equal_a_sequential_run() -> None:
 
 
 @needs_fork
+@single_threaded
 def test_a_task_failing_in_its_child_is_run_again_here() -> None:
     parent = os.getpid()
 
@@ -72,6 +76,7 @@ def test_no_fork_beside_another_thread_or_with_one_worker() -> None:
 
 
 @needs_fork
+@single_threaded
 def test_children_are_stopped_quietly_when_the_parent_fails(capfd: pytest.CaptureFixture[str]) -> None:
     def handler(signum: int, frame: object) -> None:
         # Were a child to keep it, it would say so and sleep on, and the parent would wait for it.

@@ -19,6 +19,8 @@ from usvplan.sweep import SweepParams, cell_layout
 from usvplan.sweep.cells import decompose, stretches
 from usvplan.sweep.frame import frame_for
 
+from .conftest import may_fork, single_threaded
+
 AREA = box(0.0, 0.0, 1000.0, 600.0)
 ISLAND = box(450.0, 250.0, 550.0, 350.0)
 S = 100.0
@@ -151,6 +153,8 @@ def test_late_gap_rounds_take_smaller_patches(dalian: LoadedWorld, monkeypatch: 
     assert fine[1] > coarse[1]
 
 
+@pytest.mark.skipif(not may_fork(), reason="forking needs two cores and the fork start method")
+@single_threaded
 def test_directions_laid_side_by_side_give_the_sequential_route(tiny_world, monkeypatch: pytest.MonkeyPatch) -> None:  # type: ignore[no-untyped-def]
     import os
 
@@ -168,8 +172,7 @@ def test_directions_laid_side_by_side_give_the_sequential_route(tiny_world, monk
         return lay(*args, **kwargs)
 
     monkeypatch.setattr(layout, "_lay", laying)
-    if not forked.can_fork():
-        pytest.skip("forking needs two cores and the fork start method")
+    assert forked.can_fork()
     side = cell_layout(AREA, world, params)
     # The child's call is not seen here: only this process's direction.
     assert pids == [os.getpid()]
