@@ -125,8 +125,8 @@ def cell_layout(
     if not tasks:
         raise PlanningError("no lane of the pattern has navigable water inside the search area")
     # The directions are independent and each takes seconds: laid at once where there are cores for
-    # it, sharing the coarse grid built once here.
-    finder.coarse
+    # it, sharing the coarse grid built once here (in a child it would be built again).
+    _ = finder.coarse
     laid = side_by_side(tasks)
     best = min(laid, key=lambda one: one.length_m)
     frame, lines = best.frame, best.lines
