@@ -159,8 +159,10 @@ def test_sigterm_keeps_the_earlier_outputs_and_exits_143(base: list[str], tmp_pa
     assert main(base + ["--out", str(out), "-q"]) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    # The whole sample bay takes long enough (10 s or more) to be stopped part-way.
-    whole = [str(ROOT / "sample_data/dalian/dalian_bay_search.geojson"), *base[2:]]
+    # The whole sample bay at 5 m cells (2.5 M) takes long enough to be stopped part-way: at the
+    # default cells it can now be done in under 5 s, and a signal in the interpreter's exit, after
+    # the plan has restored the default handler, kills it as it would any process.
+    whole = [str(ROOT / "sample_data/dalian/dalian_bay_search.geojson"), *base[2:], "-r", "5"]
     proc = subprocess.Popen([sys.executable, "-m", "usvplan", "plan", *whole, "--out", str(out), "--overwrite", "-q"],
                             stderr=subprocess.PIPE, text=True, env=env)
     time.sleep(5.0)
