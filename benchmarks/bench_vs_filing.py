@@ -30,22 +30,19 @@ import tempfile
 import time
 from pathlib import Path
 
+from bench_global import WORLDS as GLOBAL_WORLDS
+
 ROOT = Path(__file__).resolve().parent.parent
-SHARED = Path(os.environ.get("USVPLAN_SHARED_DATA", str(ROOT.parent / "shared" / "data")))
-WORLDS_DIR = ROOT / "tests/data/worlds"
 #: The last commit before the chart-aware layout: the plan as it was when issue 9 was filed.
 FILING_COMMIT = "575e7a2"
+#: bench_global's worlds but the Dalian region (over 100 s a plan at the filing) and the built-in coastline (later).
+WORLDS = ("skerry", "harbour", "fjord", "adriatic", "dalian-bay", "annapolis-enc")
 
-WORLDS: dict[str, list[str]] = {
-    **{
-        name: [str(WORLDS_DIR / name / "area.geojson"), "--chart", str(WORLDS_DIR / name / "land.gpkg"), "-r", "20", "--safety", "20"]
-        for name in ("skerry", "harbour", "fjord", "adriatic")
-    },
-    "dalian-bay": [str(ROOT / "sample_data/dalian/dalian_bay_search.geojson"), "--chart", str(ROOT / "sample_data/dalian/dalian_bay_gshhs_f.gpkg"),
-                   "-r", "10"],
-    "annapolis-enc": [str(ROOT / "sample_data/areas/annapolis_search.geojson"), "--chart", str(SHARED / "enc/US5MD1MC/US5MD1MC.000"),
-                      "-r", "10", "--min-depth", "2", "--safety", "15"],
-}
+
+def plan_args(name: str) -> list[str]:
+    """The world's area, chart and options, as bench_global plans it."""
+    area, chart, extra = GLOBAL_WORLDS[name]
+    return [str(area), "--chart", str(chart), *extra]
 
 
 def run(code: Path, args: list[str]) -> tuple[float, float]:
@@ -79,7 +76,7 @@ def main() -> None:
         subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-q", str(base), FILING_COMMIT], check=True)
         try:
             for name in args.worlds.split(","):
-                chart = Path(WORLDS[name][2])
+                chart = Path(GLOBAL_WORLDS[name][1])
                 if not chart.exists():
                     print(f"skipping {name}: {chart} not found (set USVPLAN_SHARED_DATA)", file=sys.stderr)
                     continue
@@ -88,7 +85,7 @@ def main() -> None:
                 for _ in range(args.repeats):
                     # Alternated, so that a change in the machine's load falls on both.
                     for key, code in (("filing", base), ("now", ROOT)):
-                        wall, lengths[key] = run(code, WORLDS[name])
+                        wall, lengths[key] = run(code, plan_args(name))
                         walls[key].append(wall)
                 row = {"world": name, "filing_km": lengths["filing"] / 1000.0, "now_km": lengths["now"] / 1000.0,
                        "filing_s": statistics.median(walls["filing"]), "now_s": statistics.median(walls["now"]), "runs_s": walls}

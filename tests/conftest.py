@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import functools
 import inspect
-import multiprocessing
 import os
 import subprocess
 import sys
@@ -114,13 +113,6 @@ def tiny_world() -> WorldFactory:
         return build_world(area, [chart], spec, safety, clearance=clearance)
 
     return make
-
-
-def may_fork() -> bool:
-    """Whether this machine lets :mod:`usvplan.forked` fork at all (two cores, the fork start method)."""
-    from usvplan.forked import usable_cores
-
-    return usable_cores() > 1 and "fork" in multiprocessing.get_all_start_methods()
 
 
 def single_threaded(test: Callable[..., None]) -> Callable[..., None]:

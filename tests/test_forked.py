@@ -9,11 +9,11 @@ import time
 
 import pytest
 
-from usvplan.forked import can_fork, side_by_side
+from usvplan.forked import can_fork, fork_available, side_by_side
 
-from .conftest import may_fork, single_threaded
+from .conftest import single_threaded
 
-needs_fork = pytest.mark.skipif(not may_fork(), reason="forking needs two cores and the fork start method")
+needs_fork = pytest.mark.skipif(not fork_available(), reason="forking needs two cores and the fork start method")
 
 
 def _pid() -> int:

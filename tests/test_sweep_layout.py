@@ -9,6 +9,7 @@ import pytest
 import shapely
 from shapely.geometry import LineString, box
 
+from usvplan.forked import fork_available
 from usvplan.geometry import length
 from usvplan.grid.follow import FollowGrid
 from usvplan.grid.paths import PathFinder
@@ -19,7 +20,7 @@ from usvplan.sweep import SweepParams, cell_layout
 from usvplan.sweep.cells import decompose, stretches
 from usvplan.sweep.frame import frame_for
 
-from .conftest import may_fork, single_threaded
+from .conftest import single_threaded
 
 AREA = box(0.0, 0.0, 1000.0, 600.0)
 ISLAND = box(450.0, 250.0, 550.0, 350.0)
@@ -153,7 +154,7 @@ def test_late_gap_rounds_take_smaller_patches(dalian: LoadedWorld, monkeypatch: 
     assert fine[1] > coarse[1]
 
 
-@pytest.mark.skipif(not may_fork(), reason="forking needs two cores and the fork start method")
+@pytest.mark.skipif(not fork_available(), reason="forking needs two cores and the fork start method")
 @single_threaded
 def test_directions_laid_side_by_side_give_the_sequential_route(tiny_world, monkeypatch: pytest.MonkeyPatch) -> None:  # type: ignore[no-untyped-def]
     import os

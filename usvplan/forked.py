@@ -44,14 +44,14 @@ def usable_cores() -> int:
         return os.cpu_count() or 1
 
 
+def fork_available() -> bool:
+    """Whether this platform and machine allow it at all: the ``fork`` start method and two cores."""
+    return "fork" in multiprocessing.get_all_start_methods() and usable_cores() > 1
+
+
 def can_fork() -> bool:
-    """Whether tasks may run in forked children here (see the module's description)."""
-    return (
-        "fork" in multiprocessing.get_all_start_methods()
-        and usable_cores() > 1
-        and threading.active_count() == 1
-        and not multiprocessing.current_process().daemon
-    )
+    """Whether tasks may run in forked children here, now (see the module's description)."""
+    return fork_available() and threading.active_count() == 1 and not multiprocessing.current_process().daemon
 
 
 def side_by_side(tasks: Sequence[Callable[[], T]], workers: int = 2) -> list[T]:
