@@ -31,6 +31,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+from usvplan.forked import side_by_side
 from usvplan.io.inputs import WorldRequest, load_world
 from usvplan.order import Tour, TourProblem, best_tour, lkh_tour, solve
 from usvplan.params import GridParams
@@ -53,10 +54,13 @@ def problems_of(name: str) -> list[TourProblem]:
         return best_tour(problem)
 
     L.best_tour = keeping  # type: ignore[assignment]
+    # Both directions laid here: a forked child's problems would be recorded in the child only.
+    L.side_by_side = lambda tasks: side_by_side(tasks, workers=1)  # type: ignore[assignment]
     try:
         L.cell_layout(loaded.area_local, loaded.world, SweepParams(spacing_m=S), S / 2.0)
     finally:
         L.best_tour = best_tour  # type: ignore[assignment]
+        L.side_by_side = side_by_side  # type: ignore[assignment]
     return kept
 
 
