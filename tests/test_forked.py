@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import concurrent.futures
+import multiprocessing
 import os
 import signal
 import threading
@@ -9,6 +11,7 @@ import time
 
 import pytest
 
+from usvplan import forked
 from usvplan.forked import can_fork, fork_available, side_by_side
 
 from .conftest import single_threaded
@@ -99,3 +102,30 @@ def test_children_are_stopped_quietly_when_the_parent_fails(capfd: pytest.Captur
         signal.signal(signal.SIGTERM, before)
     err = capfd.readouterr().err
     assert "Traceback" not in err and "handler" not in err
+
+
+def test_processes_that_fill_the_cores_fork_no_more(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv(forked.FORK_ENV, raising=False)
+    monkeypatch.setattr(forked, "usable_cores", lambda: 4)
+    forked.share_cores(2)
+    assert os.environ.get(forked.FORK_ENV) is None
+    forked.share_cores(3)
+    assert os.environ.get(forked.FORK_ENV) == "0"
+    assert not forked.can_fork()
+    parent = os.getpid()
+    assert side_by_side([_pid, _pid]) == [parent, parent]
+
+
+def _may_fork_in_worker(_: int) -> tuple[bool, str | None]:
+    return forked.can_fork(), os.environ.get(forked.FORK_ENV)
+
+
+@needs_fork
+def test_a_pool_of_plans_as_many_as_the_cores_does_not_fork_within(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv(forked.FORK_ENV, raising=False)
+    workers = forked.usable_cores()
+    ctx = multiprocessing.get_context("forkserver")
+    with concurrent.futures.ProcessPoolExecutor(workers, mp_context=ctx, initializer=forked.share_cores, initargs=(workers,)) as pool:
+        assert list(pool.map(_may_fork_in_worker, range(workers))) == [(False, "0")] * workers
+    # This process is not one of them.
+    assert os.environ.get(forked.FORK_ENV) is None

@@ -10,7 +10,9 @@ Forking is only done where it is safe and useful: on a platform with
 ``fork``, with more than one core available to the process, from a
 process running a single thread (a fork copies no other thread, and a lock
 one of them held would stay locked in the child) and not itself a daemon
-(a fleet's worker process). Otherwise the tasks run one after the other.
+(a fleet's worker process on Dask), and not where the environment variable
+``USVPLAN_FORK`` is ``0`` (a process pool's workers set it when the pool
+alone fills the cores). Otherwise the tasks run one after the other.
 Whatever happens in a child (an error, a kill), its task is run again here,
 so the result, and any error raised, is the one a sequential run gives.
 A child takes none of the parent's signal handlers: the parent stops it
@@ -32,6 +34,8 @@ T = TypeVar("T")
 
 #: How long a child that has sent its result is given to exit, seconds.
 EXIT_WAIT_S = 10.0
+#: The environment variable that, set to ``0``, keeps every task in this process.
+FORK_ENV = "USVPLAN_FORK"
 #: The signals held while a child starts.
 _HELD = {signal.SIGTERM, signal.SIGINT}
 
@@ -51,7 +55,23 @@ def fork_available() -> bool:
 
 def can_fork() -> bool:
     """Whether tasks may run in forked children here, now (see the module's description)."""
-    return fork_available() and threading.active_count() == 1 and not multiprocessing.current_process().daemon
+    return (
+        fork_available()
+        and os.environ.get(FORK_ENV) != "0"
+        and threading.active_count() == 1
+        and not multiprocessing.current_process().daemon
+    )
+
+
+def share_cores(processes: int) -> None:
+    """In one of ``processes`` processes running at once: fork no more where they alone fill the cores.
+
+    Each fork would add a process, so ``processes`` plans laying their
+    directions side by side would run ``2 * processes`` on the machine's
+    cores, with no gain where the cores are already busy (and twice the memory).
+    """
+    if 2 * processes > usable_cores():
+        os.environ[FORK_ENV] = "0"
 
 
 def side_by_side(tasks: Sequence[Callable[[], T]], workers: int = 2) -> list[T]:

@@ -36,6 +36,7 @@ from usvplan.errors import (
     UsvplanError,
     UsvplanWarning,
 )
+from usvplan.forked import share_cores
 from usvplan.geometry import XY
 from usvplan.io.inputs import LoadedWorld, WorldRequest, load_world
 from usvplan.io.vector import read_obstacle_polygons
@@ -197,7 +198,8 @@ def each_outcome(tasks: Sequence[PlanTask], jobs: int = 1, scheduler: str | None
     # forkserver: workers forked from a clean server process, never from
     # this one and its threads (a status spinner, GEOS's buffering threads).
     ctx = multiprocessing.get_context("forkserver")
-    with concurrent.futures.ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), mp_context=ctx) as pool:
+    workers = min(jobs, len(tasks))
+    with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=share_cores, initargs=(workers,)) as pool:
         yield from pool.map(_plan_in_worker, tasks)
 
 
