@@ -13,7 +13,7 @@ Usage::
 
 Writes ``benchmarks/results/global.json`` and prints a Markdown table,
 with each run's peak resident memory (the process's own ``ru_maxrss``). The
-NOAA ENC world is skipped, saying so, when the shared data are absent.
+NOAA ENC worlds are skipped, saying so, when the shared data are absent.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ WORLDS_DIR = ROOT / "tests/data/worlds"
 WORLDS: dict[str, tuple[Path, Path | str, list[str]]] = {
     **{
         name: (WORLDS_DIR / name / "area.geojson", WORLDS_DIR / name / "land.gpkg", ["-r", "20", "--safety", "20"])
-        for name in ("skerry", "harbour", "fjord", "adriatic")
+        for name in ("skerry", "harbour", "fjord", "adriatic", "cyclades", "turku", "lismore")
     },
     "dalian-bay": (ROOT / "sample_data/dalian/dalian_bay_search.geojson", ROOT / "sample_data/dalian/dalian_bay_gshhs_f.gpkg", ["-r", "10"]),
     "annapolis-enc": (
@@ -45,6 +45,8 @@ WORLDS: dict[str, tuple[Path, Path | str, list[str]]] = {
         SHARED / "enc/US5MD1MC/US5MD1MC.000",
         ["-r", "10", "--min-depth", "2", "--safety", "15"],
     ),
+    # Held out too: an ENC of open coast, planned as it comes (the ENC's own safety default of 20 m).
+    "maalaea-enc": (ROOT / "sample_data/areas/maalaea_bay_area.geojson", SHARED / "enc/US4HA23M/US4HA23M.000", ["-r", "10", "--min-depth", "2"]),
     "dalian-region": (ROOT / "sample_data/dalian/dalian_region_box.geojson", ROOT / "sample_data/dalian/dalian_gshhs_f_land.geojson", ["-r", "10"]),
     # The same box on the built-in coastline, which shows the way round the peninsula's tip.
     "dalian-region-builtin": (ROOT / "sample_data/dalian/dalian_region_box.geojson", "builtin:gshhg", ["-r", "10"]),

@@ -1,14 +1,20 @@
 """Regenerate the real-coastline test worlds in ``tests/data/worlds/``.
 
-Four worlds the planner was not tuned on, each a search polygon and the land
-around it:
+Seven worlds, each a search polygon and the land around it. The first four
+were drawn before the chart-aware layout and its constants were measured on
+them; the last three are held out (drawn after, and never used to set one):
 
 * ``skerry``: Stockholm archipelago, the skerries west of Möja (OSM land);
 * ``harbour``: Boston Harbor and its islands (GSHHG);
 * ``fjord``: the fjords west of Bergen between Askøy, Litlesotra and
   Øygarden (GSHHG);
 * ``adriatic``: Kornati, the middle of Kornat and the channel towards Žut
-  (GSHHG).
+  (GSHHG);
+* ``cyclades`` (held out): the Small Cyclades between Naxos and the
+  Koufonisia (GSHHG), an open archipelago;
+* ``turku`` (held out): the Turku archipelago south-west of Houtskär (OSM
+  land);
+* ``lismore`` (held out): Loch Linnhe round Lismore (GSHHG), a sea loch.
 
 For each, ``<name>/land.gpkg`` (layer ``land``, EPSG:4326) holds the land
 polygons clipped to a box at least ``CLIP_MARGIN_M`` beyond the area's
@@ -142,6 +148,28 @@ WORLDS: tuple[World, ...] = (
             "Kornat crosses the whole polygon: the water either side of it joins only round its north-west end, "
             "2.2 km beyond the area's west edge (inside a 3 km grid margin, outside the default one)"
         ),
+    ),
+    # Held out: drawn after the layout's constants were set, and never used to set one.
+    World(
+        name="cyclades",
+        place="Small Cyclades, Greece: the open water between Naxos, Iraklia, Schinoussa and the Koufonisia",
+        provider="Gshhg",
+        area=rect(25.45, 36.84, 25.60, 36.93),
+        note="an open archipelago: 6 islands wholly inside the polygon; Naxos crosses its north-west corner",
+    ),
+    World(
+        name="turku",
+        place="Turku archipelago, Finland: the islands and skerries south-west of Houtskär",
+        provider="Osm",
+        area=rect(21.36, 60.10, 21.50, 60.17),
+        note="an archipelago of 94 islands and skerries wholly inside the polygon, sounds between them",
+    ),
+    World(
+        name="lismore",
+        place="Loch Linnhe, Scotland: the sea loch round Lismore, with the Lynn of Lorn",
+        provider="Gshhg",
+        area=rect(-5.60, 56.46, -5.42, 56.54),
+        note="a sea loch (a fjord): Lismore crosses the polygon lengthwise, the Lynn of Lorn on its south-east side; 8 islands wholly inside",
     ),
 )
 

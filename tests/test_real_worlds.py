@@ -1,0 +1,87 @@
+"""The default plan on real coastlines held out from tuning, checked against the chart's own geometry.
+
+The worlds are in ``tests/data/worlds`` (source and licence in its README):
+``cyclades``, an open archipelago, and ``turku``, an archipelago of skerries,
+were drawn after the layout's constants were set and never used to set
+one. Each is planned as ``usvplan plan`` plans it (S = 283 m, 20 m cells,
+safety 20 m), and what the report says is recomputed here from the land
+polygons as read from the file: clearance as a vector distance, coverage as
+the water inside the route's search band.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import geopandas as gpd
+import pytest
+import shapely
+from shapely.geometry import LineString
+from shapely.geometry.base import BaseGeometry
+
+from usvplan.io.inputs import LoadedWorld, WorldRequest, load_world
+from usvplan.mission import Mission, MissionParams
+from usvplan.params import GridParams
+from usvplan.pipeline import plan_mission
+from usvplan.sweep import SweepParams
+
+WORLDS = Path(__file__).resolve().parent / "data" / "worlds"
+S = 283.0
+SAFETY = 20.0
+
+#: Issue 9's bound on route length over A/S for each world's kind.
+BOUND = {"cyclades": 1.15, "turku": 1.9}
+
+
+@dataclass(frozen=True)
+class Planned:
+    name: str
+    loaded: LoadedWorld
+    mission: Mission
+    land: BaseGeometry
+
+
+@pytest.fixture(scope="module", params=sorted(BOUND))
+def planned(request: pytest.FixtureRequest) -> Planned:
+    name = request.param
+    folder = WORLDS / name
+    loaded = load_world(
+        WorldRequest(area=str(folder / "area.geojson"), charts=(str(folder / "land.gpkg"),), grid=GridParams(20.0, 220.0), safety_m=SAFETY)
+    )
+    mission = plan_mission(loaded.world, loaded.area_local, MissionParams(sweep=SweepParams(spacing_m=S)))
+    # The land as the file has it, in the plan's CRS: not the grid world's copy.
+    land = shapely.union_all(gpd.read_file(folder / "land.gpkg").to_crs(loaded.crs).geometry.values)
+    return Planned(name, loaded, mission, land)
+
+
+def test_the_route_keeps_the_safety_distance_from_the_files_land(planned: Planned) -> None:
+    route = LineString(planned.mission.route)
+    clearance = route.distance(planned.land)
+    assert clearance >= SAFETY - 1e-6
+    # The report's figure is this distance.
+    assert planned.mission.metrics.clearance.min_m == pytest.approx(clearance, abs=0.5)
+
+
+def test_the_chart_is_planned_round_not_met(planned: Planned) -> None:
+    assert planned.mission.plan.layout == "cells"
+    assert planned.mission.metrics.hit_points == 0
+
+
+def test_the_water_inside_the_search_band_is_what_the_report_says(planned: Planned) -> None:
+    m = planned.mission
+    water = planned.loaded.area_local.difference(planned.land)
+    band = LineString(m.route).buffer(S / 2.0, quad_segs=8)
+    covered = water.intersection(band).area
+    assert covered >= 0.99 * water.area
+    # The grid's count of the searched water and the vector's agree, to half a percent of the water.
+    assert covered == pytest.approx(m.coverage.covered_m2, abs=0.005 * water.area)
+
+
+def test_the_route_is_within_the_bound_for_its_kind(planned: Planned) -> None:
+    m = planned.mission
+    lower = m.coverage.reachable_water_m2 / S
+    # The reachable water is the area's water: nothing called unreachable here.
+    water = planned.loaded.area_local.difference(planned.land).area
+    assert m.coverage.reachable_water_m2 == pytest.approx(water, rel=0.01)
+    assert lower * 0.98 <= m.metrics.length_m <= BOUND[planned.name] * lower
