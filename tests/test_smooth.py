@@ -147,3 +147,46 @@ def test_a_hook_is_kept_where_joining_it_would_cut_through_an_obstacle(tiny_worl
     # Both corners are still sailed round (within a cut of a metre or so), the lane to its end.
     assert min(np.hypot(*(out - [300.5, 100.5]).T)) < 1.0
     assert min(np.hypot(*(out - [305.5, 94.5]).T)) < 1.0
+
+
+def test_a_turn_back_at_the_waters_edge_is_a_u_turn_to_the_open_side(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    # A lane east to a wall ahead, with the coast 6 m to starboard all along it, then back west:
+    # a half circle centred on the lane does not fit, one turned wholly to port does.
+    w = tiny_world(area=box(0, 0, 400, 400), obstacles=[box(0, 80, 400, 94.5), box(305, 0, 400, 400)], safety=0.0, margin=20.0)
+    grid = FollowGrid(w.spec, w.free)
+    v, q = (300.5, 100.5), (20.5, 140.5)
+    route = np.array([[20.5, 100.5], v, q])
+    out, _, stats = smooth_spans(route, [], grid, radius_m=15.0, every_corner=True)
+    assert stats.sharp == 0 and stats.tight == 0
+    assert all(grid.clear(tuple(p), tuple(n)) for p, n in zip(out[:-1], out[1:]))
+    # No turn on the spot: the course changes little at every point, and no turn is tighter than the radius.
+    courses = np.degrees(np.arctan2(*np.diff(out, axis=0).T[::-1]))
+    assert np.abs((np.diff(courses) + 180.0) % 360.0 - 180.0).max() < 20.0
+    assert _turn_radii(out).min() >= 15.0 - 0.5
+    # The lane keeps its line to the turn, which reaches as far east as the lane's end, to port.
+    turn = out[:, 0] > 20.5 + 1.0
+    assert out[:, 0].max() == pytest.approx(v[0], abs=0.01)
+    before = out[: int(np.argmax(out[:, 1] > 100.5 + 1e-6))]
+    assert np.allclose(before[:, 1], 100.5) and out[turn, 1].min() >= 100.5 - 1e-6
+    # The way out is back on its own line five radii past the turn, and stays on it to q.
+    line = np.array(q) - np.array(v)
+    after = out[int(np.argmax(out[:, 0])) :]
+    off = np.abs(np.cross(line / np.hypot(*line), after - np.array(v)))
+    along = (after - np.array(v)) @ (line / np.hypot(*line))
+    assert off[along > 5 * 15.0 + 1e-6].max() < 1e-6 and off.max() <= 2 * 15.0 + 1e-6
+
+
+def test_without_room_to_turn_at_the_point_the_u_turn_is_made_short_of_it(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    # A creek 20 m wide for its last 25 m, 60 m wide before: the vehicle turns where it is wide.
+    creek = [box(0, 80, 400, 70 + 0.5), box(0, 130.5, 400, 140), box(280, 70, 400, 90.5), box(280, 110.5, 400, 140), box(305, 70, 400, 140)]
+    w = tiny_world(area=box(0, 0, 400, 400), obstacles=creek, safety=0.0, margin=20.0)
+    grid = FollowGrid(w.spec, w.free)
+    v, q = (300.5, 100.5), (20.5, 110.5)
+    out, _, stats = smooth_spans(np.array([[20.5, 100.5], v, q]), [], grid, radius_m=15.0, every_corner=True)
+    assert stats.sharp == 0 and stats.tight == 0
+    assert all(grid.clear(tuple(p), tuple(n)) for p, n in zip(out[:-1], out[1:]))
+    assert _turn_radii(out).min() >= 15.0 - 0.5
+    # Short of the creek's narrow end, by whole half radii, and no more than three radii.
+    reach = out[:, 0].max()
+    assert v[0] - 3 * 15.0 - 1e-6 <= reach <= 280.0
+    assert ((v[0] - reach) / 7.5) == pytest.approx(round((v[0] - reach) / 7.5), abs=1e-6)

@@ -229,25 +229,70 @@ def _fillet(
 
 
 def _reversal(prev: XY, v: XY, q: XY, u: XY, grid: FollowGrid, radius_m: float) -> list[XY] | None:
-    """A U-turn of the turning radius whose farthest point is ``v``, coming in along ``u``; ``None`` when none is clear.
+    """A U-turn of the turning radius as far along ``u`` as ``v``, coming in along ``u``; ``None`` when none is clear.
 
-    A quadratic curve cannot turn a vehicle back on itself within a radius.
-    The half circle is centred a radius short of ``v`` on the way in, so it
-    reaches ``v`` itself (a gap-filling point, a lane's end: what the corner
-    is for), the way in and out a radius to either side of it.
+    A quadratic curve cannot turn a vehicle back on itself within a radius
+    (it turns on the spot: no turn for a vehicle without astern). The half
+    circle reaches as far as ``v`` (a gap-filling point, a lane's end: what
+    the corner is for), and the route comes back onto the line to ``q``
+    :data:`REJOIN_RADII` radii on, by a curve: a leg turned off its line by
+    the turn would sweep a wedge beside it less, all its length. Where no such turn is clear (the
+    point is at the edge of the water, with the coast beside it), it is
+    tried again short of ``v``, up to :data:`REVERSAL_BACK_RADII` radii back
+    along the way in: the vehicle turns where the water lets it.
     """
     r = max(radius_m, grid.spec.resolution)
-    if math.dist(prev, v) <= 2.0 * r:
-        return None
-    cx, cy = v[0] - r * u[0], v[1] - r * u[1]
-    for side in (1.0, -1.0):
-        nx, ny = -u[1] * side, u[0] * side  # the turn to port, then to starboard
-        # From the centre's far side round through v to its near side.
-        arc = [(cx - r * nx * math.cos(math.pi * k / 12.0) + r * u[0] * math.sin(math.pi * k / 12.0),
-                cy - r * ny * math.cos(math.pi * k / 12.0) + r * u[1] * math.sin(math.pi * k / 12.0)) for k in range(13)]
-        if _clear_chain(grid, [prev] + arc + [q]):
-            return arc
+    l2 = math.dist(v, q)
+    w = ((q[0] - v[0]) / l2, (q[1] - v[1]) / l2)
+    for back in REVERSAL_BACK_RADII:
+        d = back * r
+        if math.dist(prev, v) <= r + d:
+            return None
+        apex = (v[0] - d * u[0], v[1] - d * u[1])
+        t = min(0.5 * l2, d + REJOIN_RADII * r)
+        for arc in _half_circles(prev, apex, u, r):
+            # Back onto the way out (its own line), by a curve tangent to the turn and to the line.
+            rejoin = _rejoin(arc[-1], (-u[0], -u[1]), (v[0] + t * w[0], v[1] + t * w[1]), w) if t > d + 2.0 * r else []
+            if _clear_chain(grid, [prev] + arc + rejoin + [q]):
+                return arc + rejoin
     return None
+
+
+#: How far short of where the route turns back its U-turn may be, in turning radii, nearest first.
+REVERSAL_BACK_RADII = (0.0, 0.5, 1.0, 2.0, 3.0)
+#: A U-turn comes back onto its way out this many turning radii past the turn (at most half the way).
+REJOIN_RADII = 5.0
+
+
+def _rejoin(a: XY, heading_a: XY, b: XY, heading_b: XY) -> list[XY]:
+    """A cubic Bezier curve from ``a`` (leaving along ``heading_a``) to ``b`` (arriving along ``heading_b``), without ``a``."""
+    reach = math.dist(a, b) / 3.0
+    control = [a, (a[0] + reach * heading_a[0], a[1] + reach * heading_a[1]), (b[0] - reach * heading_b[0], b[1] - reach * heading_b[1]), b]
+    curve = de_casteljau(control, np.linspace(0.0, 1.0, 9)[1:])
+    return [(float(x), float(y)) for x, y in curve]
+
+
+def _half_circles(prev: XY, apex: XY, u: XY, r: float) -> list[list[XY]]:
+    """The half circles of radius ``r`` as far along ``u`` as ``apex``, in the order to try them.
+
+    First those begun on the way in itself, turned wholly to port (or
+    starboard): the way in keeps its line to the turn, and needs room to
+    one side only; then those centred on the way in (which need two radii
+    of way in), the way in leaving its line two radii short of the apex.
+    """
+    out = []
+    for shift in (1.0, 0.0):
+        if math.dist(prev, apex) <= (2.0 - shift) * r + 1e-9:
+            continue
+        for side in (1.0, -1.0):
+            nx, ny = -u[1] * side, u[0] * side  # the turn to port, then to starboard
+            # The circle's centre: a radius short of the apex's line, a radius beside the way in or on it.
+            cx, cy = apex[0] - r * u[0] + shift * r * nx, apex[1] - r * u[1] + shift * r * ny
+            # From the centre's near side round through its far side along u to its other side.
+            arc = [(cx - r * nx * math.cos(math.pi * k / 12.0) + r * u[0] * math.sin(math.pi * k / 12.0),
+                    cy - r * ny * math.cos(math.pi * k / 12.0) + r * u[1] * math.sin(math.pi * k / 12.0)) for k in range(13)]
+            out.append(arc if shift else [(apex[0] - 2.0 * r * u[0], apex[1] - 2.0 * r * u[1])] + arc)
+    return out
 
 
 def merge_short_legs(
