@@ -105,10 +105,12 @@ def test_children_are_stopped_quietly_when_the_parent_fails(capfd: pytest.Captur
 
 
 def test_processes_that_fill_the_cores_fork_no_more(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.delenv(forked.FORK_ENV, raising=False)
+    # Set through monkeypatch first, so that what share_cores sets is undone after the test.
+    monkeypatch.setenv(forked.FORK_ENV, "1")
     monkeypatch.setattr(forked, "usable_cores", lambda: 4)
     forked.share_cores(2)
-    assert os.environ.get(forked.FORK_ENV) is None
+    assert os.environ[forked.FORK_ENV] == "1"
+    assert forked.can_fork() == (threading.active_count() == 1)
     forked.share_cores(3)
     assert os.environ.get(forked.FORK_ENV) == "0"
     assert not forked.can_fork()

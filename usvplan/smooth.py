@@ -41,6 +41,10 @@ MIN_TURN_DEG = 3.0
 FILLET_DEG = 60.0
 #: ...and those turning this much or more, a U-turn where it does not.
 REVERSAL_DEG = 150.0
+#: How far short of where the route turns back its U-turn may be, in turning radii, nearest first.
+REVERSAL_BACK_RADII = (0.0, 0.5, 1.0, 2.0, 3.0)
+#: A U-turn comes back onto its way out this many turning radii past the turn (at most half the way).
+REJOIN_RADII = 5.0
 #: Two corners on a leg shorter than the shortest leg (see :func:`merge_short_legs`) are joined only by
 #: turning an outer leg no longer than this many shortest legs.
 LEG_TURNS = 4.0
@@ -236,10 +240,11 @@ def _reversal(prev: XY, v: XY, q: XY, u: XY, grid: FollowGrid, radius_m: float) 
     circle reaches as far as ``v`` (a gap-filling point, a lane's end: what
     the corner is for), and the route comes back onto the line to ``q``
     :data:`REJOIN_RADII` radii on, by a curve: a leg turned off its line by
-    the turn would sweep a wedge beside it less, all its length. Where no such turn is clear (the
-    point is at the edge of the water, with the coast beside it), it is
-    tried again short of ``v``, up to :data:`REVERSAL_BACK_RADII` radii back
-    along the way in: the vehicle turns where the water lets it.
+    the turn would sweep a wedge beside it less, all its length. Where no
+    such turn is clear (the point is at the edge of the water, with the
+    coast beside it), it is tried again short of ``v``, up to
+    :data:`REVERSAL_BACK_RADII` radii back along the way in: the vehicle
+    turns where the water lets it.
     """
     r = max(radius_m, grid.spec.resolution)
     l2 = math.dist(v, q)
@@ -256,12 +261,6 @@ def _reversal(prev: XY, v: XY, q: XY, u: XY, grid: FollowGrid, radius_m: float) 
             if _clear_chain(grid, [prev] + arc + rejoin + [q]):
                 return arc + rejoin
     return None
-
-
-#: How far short of where the route turns back its U-turn may be, in turning radii, nearest first.
-REVERSAL_BACK_RADII = (0.0, 0.5, 1.0, 2.0, 3.0)
-#: A U-turn comes back onto its way out this many turning radii past the turn (at most half the way).
-REJOIN_RADII = 5.0
 
 
 def _rejoin(a: XY, heading_a: XY, b: XY, heading_b: XY) -> list[XY]:
