@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 from shapely.geometry import box
 
 from usvplan.grid.follow import FollowGrid
+from usvplan.report import _turn_warnings
 from usvplan.smooth import (
     apex_radius,
     bezier_bernstein,
@@ -190,3 +192,22 @@ def test_without_room_to_turn_at_the_point_the_u_turn_is_made_short_of_it(tiny_w
     reach = out[:, 0].max()
     assert v[0] - 3 * 15.0 - 1e-6 <= reach <= 280.0
     assert ((v[0] - reach) / 7.5) == pytest.approx(round((v[0] - reach) / 7.5), abs=1e-6)
+
+
+def test_a_turn_back_with_no_room_for_any_u_turn_is_counted_and_reported(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    # A creek 16 m wide and 200 m long: no half circle of 15 m fits anywhere in it.
+    walls = [box(100, 60, 400, 92.5), box(100, 108.5, 400, 140), box(305, 60, 400, 140)]
+    w = tiny_world(area=box(0, 0, 400, 400), obstacles=walls, safety=0.0, margin=20.0)
+    grid = FollowGrid(w.spec, w.free)
+    route = np.array([[20.5, 100.5], [300.5, 100.5], [20.5, 103.5]])
+    out, _, stats = smooth_spans(route, [], grid, radius_m=15.0, every_corner=True)
+    assert stats.turned_back == 1 and stats.tight == 1
+    assert all(grid.clear(tuple(p), tuple(n)) for p, n in zip(out[:-1], out[1:]))
+    # The creek's end is still reached (the corner turned tight there, not cut by half a leg).
+    assert out[:, 0].max() >= 300.5 - 15.0
+    mission = SimpleNamespace(route=out, smoothing=stats, turn_radius_m=15.0)
+    (warning,) = _turn_warnings(mission)  # type: ignore[arg-type]
+    assert "1 of them turn back on the spot" in warning
+    # Where every turn back has its U-turn, the warning says nothing of the kind.
+    fine = smooth_spans(np.array([[20.5, 200.5], [300.5, 200.5], [20.5, 240.5]]), [], grid, radius_m=15.0, every_corner=True)[2]
+    assert fine.turned_back == 0

@@ -161,6 +161,7 @@ class Turning:
     corners_smoothed: int
     corners_relaxed: int
     corners_sharp: int
+    corners_turned_back: int
     max_turn_deg: float | None
 
 
@@ -400,8 +401,9 @@ def _turn_warnings(m: Mission) -> list[str]:
                     f"(the vehicle's turning radius is {r:.1f} m)"]
         return []
     if st.tight or st.min_radius_m < r - 1e-6:
+        back = f"; {st.turned_back} of them turn back on the spot (no room there for a U-turn of the radius)" if st.turned_back else ""
         return [f"{max(st.tight, 1)} corner(s) of the route turn tighter than the turning radius {r:.1f} m "
-                f"(tightest {st.min_radius_m:.1f} m, sharpest turn {sharpest:.0f} degrees)"]
+                f"(tightest {st.min_radius_m:.1f} m, sharpest turn {sharpest:.0f} degrees){back}"]
     return []
 
 
@@ -511,6 +513,7 @@ def _turning(m: Mission, sm: SmoothnessFigures) -> Turning:
         corners_smoothed=st.corners if st is not None else 0,
         corners_relaxed=st.relaxed if st is not None else 0,
         corners_sharp=st.sharp if st is not None else 0,
+        corners_turned_back=st.turned_back if st is not None else 0,
         max_turn_deg=_sharpest(m),
     )
 

@@ -98,6 +98,10 @@ class SmoothStats:
         turns, ``inf`` with none).
     tight
         Corners turned tighter than the radius aimed for (sharp ones included).
+    turned_back
+        Of those, the corners turning :data:`REVERSAL_DEG` or more that no
+        U-turn could turn: the route turns back on the spot there (a vehicle
+        without astern cannot follow it).
     """
 
     corners: int
@@ -105,6 +109,7 @@ class SmoothStats:
     sharp: int
     min_radius_m: float
     tight: int = 0
+    turned_back: int = 0
 
     def merged(self, more: SmoothStats) -> SmoothStats:
         """What this and ``more`` did together."""
@@ -114,6 +119,7 @@ class SmoothStats:
             sharp=self.sharp + more.sharp,
             min_radius_m=min(self.min_radius_m, more.min_radius_m),
             tight=self.tight + more.tight,
+            turned_back=self.turned_back + more.turned_back,
         )
 
 
@@ -153,10 +159,16 @@ class _Tally:
     sharp: int = 0
     min_radius_m: float = math.inf
     tight: int = 0
+    turned_back: int = 0
 
     def stats(self) -> SmoothStats:
         return SmoothStats(
-            corners=self.corners, relaxed=self.relaxed, sharp=self.sharp, min_radius_m=self.min_radius_m, tight=self.tight
+            corners=self.corners,
+            relaxed=self.relaxed,
+            sharp=self.sharp,
+            min_radius_m=self.min_radius_m,
+            tight=self.tight,
+            turned_back=self.turned_back,
         )
 
 
@@ -189,6 +201,8 @@ def _corner_curve(
             tally.min_radius_m = min(tally.min_radius_m, max(radius_m, grid.spec.resolution))
             return arc
     cut = min(0.5 * l1, 0.5 * l2, max(cut_for_radius(radius_m, turn), grid.spec.resolution))
+    # A quadratic cannot turn a vehicle back within a radius: it turns on the spot.
+    tally.turned_back += turn >= math.radians(REVERSAL_DEG)
     if arcs and turn >= math.radians(REVERSAL_DEG):
         # No room to turn back within the radius: turn tight where the pattern turns (a gap
         # point, a lane end), rather than cut the corner by half a leg and miss what it was for.
