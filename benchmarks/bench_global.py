@@ -13,7 +13,7 @@ Usage::
 
 Writes ``benchmarks/results/global.json`` and prints a Markdown table,
 with each run's peak resident memory (the process's own ``ru_maxrss``). The
-NOAA ENC worlds are skipped, saying so, when the shared data are absent.
+NOAA chart worlds are skipped, saying so, when the shared data are absent.
 """
 
 from __future__ import annotations
@@ -47,6 +47,8 @@ WORLDS: dict[str, tuple[Path, Path | str, list[str]]] = {
     ),
     # Held out too: an ENC of open coast, planned as it comes (the ENC's own safety default of 20 m).
     "maalaea-enc": (ROOT / "sample_data/areas/maalaea_bay_area.geojson", SHARED / "enc/US4HA23M/US4HA23M.000", ["-r", "10", "--min-depth", "2"]),
+    # The same water on NOAA's raster sheet 19350 (BSB, georeferenced by GCPs only).
+    "maalaea-rnc": (ROOT / "sample_data/areas/maalaea_bay_area.geojson", SHARED / "rnc/noaa_19350/19350_1.KAP", ["-r", "10"]),
     "dalian-region": (ROOT / "sample_data/dalian/dalian_region_box.geojson", ROOT / "sample_data/dalian/dalian_gshhs_f_land.geojson", ["-r", "10"]),
     # The same box on the built-in coastline, which shows the way round the peninsula's tip.
     "dalian-region-builtin": (ROOT / "sample_data/dalian/dalian_region_box.geojson", "builtin:gshhg", ["-r", "10"]),
