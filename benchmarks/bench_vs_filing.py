@@ -45,14 +45,18 @@ def plan_args(name: str) -> list[str]:
     return [str(area), "--chart", str(chart), *extra]
 
 
-def run(code: Path, args: list[str]) -> tuple[float, float]:
-    """One plan with the package at ``code``: wall seconds and the route's length, metres."""
+def check_imports(code: Path) -> None:
+    """Stop unless a run with ``PYTHONPATH=code`` imports the package at ``code`` (once per tree, before timing)."""
     where = subprocess.run([sys.executable, "-c", "import usvplan; print(usvplan.__file__)"], env=dict(os.environ, PYTHONPATH=str(code)),
                            capture_output=True, text=True, check=True, cwd=code.parent).stdout.strip()
     if not Path(where).resolve().is_relative_to(code.resolve()):
         raise SystemExit(f"the package imported is {where}, not the one at {code}")
+
+
+def run(code: Path, args: list[str]) -> tuple[float, float]:
+    """One plan with the package at ``code``: wall seconds and the route's length, metres."""
+    env = dict(os.environ, PYTHONPATH=str(code))
     with tempfile.TemporaryDirectory() as tmp:
-        env = dict(os.environ, PYTHONPATH=str(code))
         t = time.perf_counter()
         # Run from elsewhere than this tree: ``-m`` puts the working directory first on the path.
         proc = subprocess.run([sys.executable, "-m", "usvplan", "plan", *args, "--spacing", "283", "--out", str(Path(tmp) / "out"), "--no-map", "-q"],
@@ -75,6 +79,8 @@ def main() -> None:
         base = Path(tmp) / "filing"
         subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-q", str(base), FILING_COMMIT], check=True)
         try:
+            for code in (base, ROOT):
+                check_imports(code)
             for name in args.worlds.split(","):
                 chart = Path(GLOBAL_WORLDS[name][1])
                 if not chart.exists():

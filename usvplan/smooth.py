@@ -201,9 +201,8 @@ def _corner_curve(
             tally.min_radius_m = min(tally.min_radius_m, max(radius_m, grid.spec.resolution))
             return arc
     cut = min(0.5 * l1, 0.5 * l2, max(cut_for_radius(radius_m, turn), grid.spec.resolution))
-    # A quadratic cannot turn a vehicle back within a radius: it turns on the spot.
-    tally.turned_back += turn >= math.radians(REVERSAL_DEG)
-    if arcs and turn >= math.radians(REVERSAL_DEG):
+    back = turn >= math.radians(REVERSAL_DEG)
+    if arcs and back:
         # No room to turn back within the radius: turn tight where the pattern turns (a gap
         # point, a lane end), rather than cut the corner by half a leg and miss what it was for.
         cut = min(cut, max(radius_m, grid.spec.resolution))
@@ -214,12 +213,16 @@ def _corner_curve(
         if all(grid.clear(chain[j], chain[j + 1]) for j in range(len(chain) - 1)):
             tally.relaxed += attempt > 0
             apex = apex_radius(cut, turn)
-            tally.tight += apex < radius_m - 1e-6
+            tight = apex < radius_m - 1e-6
+            tally.tight += tight
+            # A tight quadratic at a turn back turns the vehicle on the spot.
+            tally.turned_back += tight and back
             tally.min_radius_m = min(tally.min_radius_m, apex)
             return curve
         cut /= 2.0
     tally.sharp += 1
     tally.tight += 1
+    tally.turned_back += back
     tally.min_radius_m = 0.0
     return None
 
