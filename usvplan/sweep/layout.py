@@ -178,17 +178,27 @@ def _lay(
     tour: TourUnit,
     gaps: bool,
 ) -> _Laid:
-    """The stretches of one direction toured, then the gaps they leave visited: the tour solved again with them.
-
-    Rounds of gap points are added while patches are missed, :data:`GAP_ROUNDS`
-    of them, and more up to :data:`MAX_GAP_ROUNDS` while the route searches
-    less than :data:`GAP_AIM_PCT` of the target.
-    """
+    """The stretches (or cells) of one direction toured with the gaps they leave (:func:`_toured`)."""
     pieces = _stretch_pieces(lines, frame) if tour == "stretches" else _cell_pieces(decompose(lines, frame, finder, spacing_m), frame)
+    parts, estimate, coverage_pct = _toured(world, pieces, finder, start, radius, target if gaps else None)
+    return _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate, coverage_pct=coverage_pct)
+
+
+def _toured(
+    world: GridWorld, pieces: list[_Piece], finder: PathFinder, start: XY | None, radius: float, target: Mask | None
+) -> tuple[list[Part], float | None, float | None]:
+    """The pieces toured, then, towards ``target`` (``None``: no gap visits), the gaps they leave visited.
+
+    The tour is solved again with each round of gap points: rounds are
+    added while patches are missed, :data:`GAP_ROUNDS` of them, and more up
+    to :data:`MAX_GAP_ROUNDS` while the route searches less than
+    :data:`GAP_AIM_PCT` of the target. Returns the parts, the tour's estimated transit length (metres) and the
+    laid route's coverage of ``target`` (percent; ``None`` without one).
+    """
     order, estimate = _order(pieces, finder, start)
     parts = _parts(pieces, order, finder, start)
-    if not gaps:
-        return _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate)
+    if target is None:
+        return parts, estimate, None
     for k in range(MAX_GAP_ROUNDS):
         # The rounds past the first ones, for what is left below the aim, take smaller patches too
         # (the first ones: the meter's own least patch).
@@ -205,7 +215,7 @@ def _lay(
         parts = _parts(pieces, order, finder, start)
     else:
         cov = CoverageMeter(world, 2.0 * radius, radius, "swath", target=target, sweep_width_m=2.0 * radius).add(np.vstack([p.points for p in parts]))
-    return _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate, coverage_pct=cov.percent)
+    return parts, estimate, cov.percent
 
 
 #: Rounds of gap visits: the tour through the first points can leave patches of its own.
