@@ -64,6 +64,11 @@ def test_report_md_golden(sample: Path, tmp_path: Path) -> None:
     rep = json.loads((tmp_path / "report.json").read_text())
     assert f"**{rep['coverage']['percent']:.2f} %**" in got
     assert f"{rep['path']['length_m'] / 1000:.2f} km" in got
+    # The missed water's pieces are all counted; those drawn are the ones of a quarter of the footprint's radius squared or more.
+    missed = rep["coverage"]["missed_areas"]
+    assert missed["least_drawn_m2"] == pytest.approx(rep["coverage"]["footprint_radius_m"] ** 2 / 4.0, rel=1e-3)
+    assert missed["patches_any_size"] >= missed["count"] >= 1
+    assert f"in {missed['patches_any_size']} pieces: {missed['count']} of " in got
 
 
 def test_min_coverage_exit_code(sample: Path, tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]

@@ -151,6 +151,8 @@ class Coverage:
         footprint reaches (up channels narrower than twice the safety distance).
     missed_areas
         Missed patches at least ``min_missed_m2``, as polygons (metres).
+    min_missed_m2
+        The least patch drawn and counted in ``missed_count``, square metres.
     patches
         The same patches on the grid, in raster order of their first cell.
     missed_count, missed_largest_m2
@@ -174,6 +176,7 @@ class Coverage:
     missed_count: int
     missed_count_all: int
     missed_largest_m2: float
+    min_missed_m2: float
     sweep_width_m: float
     spacing_m: float
     coverage_factor: float
@@ -340,6 +343,7 @@ class CoverageMeter:
             missed_count=len(patches),
             missed_count_all=int(len(live)),
             missed_largest_m2=float(sizes.max()) * cell,
+            min_missed_m2=self.min_missed_m2,
             sweep_width_m=w,
             spacing_m=self.spacing_m,
             coverage_factor=c,

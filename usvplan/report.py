@@ -203,6 +203,7 @@ class MissedAreas:
     count: int
     largest_m2: float | None
     patches_any_size: int
+    least_drawn_m2: float | None
 
 
 @dataclass(frozen=True)
@@ -416,8 +417,9 @@ def _coverage_warnings(m: Mission) -> list[str]:
                    f"C = {w / s:.2f}, strips between the lanes are not searched")
     if cov.missed_count:
         share = 100.0 * cov.missed_m2 / cov.reachable_water_m2 if cov.reachable_water_m2 > 0 else 0.0
-        out.append(f"{cov.missed_m2 / 1e6:.3f} km2 ({share:.2f} %) of the water to search is not searched by the route: "
-                   f"{cov.missed_count} patch(es) drawn on the map, the largest {cov.missed_largest_m2 / 1e6:.3f} km2")
+        out.append(f"{cov.missed_m2 / 1e6:.3f} km2 ({share:.2f} %) of the water to search is not searched by the route, "
+                   f"in {cov.missed_count_all} piece(s): {cov.missed_count} patch(es) of {cov.min_missed_m2 / 1e6:.3f} km2 or more "
+                   f"drawn on the map, the largest {cov.missed_largest_m2 / 1e6:.3f} km2")
     water = cov.reachable_water_m2 + cov.unreachable_water_m2 + cov.out_of_reach_m2
     for figure, what in (
         (cov.unreachable_water_m2, "is cut off from the area's sea on the chart(s) and not searched"),
@@ -587,7 +589,7 @@ def _coverage_figures(c: Coverage) -> CoverageFigures:
         missed_m2=rounded(c.missed_m2),
         unreachable_water_m2=rounded(c.unreachable_water_m2),
         out_of_reach_m2=rounded(c.out_of_reach_m2),
-        missed_areas=MissedAreas(c.missed_count, rounded(c.missed_largest_m2), c.missed_count_all),
+        missed_areas=MissedAreas(c.missed_count, rounded(c.missed_largest_m2), c.missed_count_all, rounded(c.min_missed_m2)),
     )
 
 

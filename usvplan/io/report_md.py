@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 
-from usvplan.report import BypassNote, Report
+from usvplan.report import BypassNote, CoverageSection, Report
 from usvplan.units import NM_M
 
 MAX_BYPASS_ROWS = 30
@@ -17,6 +17,17 @@ MAX_BYPASS_ROWS = 30
 
 def _km2(m2: float | None) -> str:
     return "-" if m2 is None else f"{m2 / 1e6:.3f} km² ({m2 / NM_M**2:.3f} NM²)"
+
+
+def _missed(cov: CoverageSection) -> str:
+    """The missed water, its pieces, and those drawn on the map."""
+    areas = cov.missed_areas
+    if not cov.missed_m2:
+        return "none"
+    pieces = f"{_km2(cov.missed_m2)} in {areas.patches_any_size} piece{'' if areas.patches_any_size == 1 else 's'}"
+    if not areas.count:
+        return f"{pieces}, none of {_km2(areas.least_drawn_m2)} or more (none drawn on the map)"
+    return f"{pieces}: {areas.count} of {_km2(areas.least_drawn_m2)} or more, drawn on the map, the largest {_km2(areas.largest_m2)}"
 
 
 def _km(m: float | None) -> str:
@@ -112,8 +123,7 @@ def _coverage(r: Report) -> list[str]:
         f"| Water to search (reachable, within the footprint of where the vehicle can go) | {_km2(cov.reachable_water_m2)} |",
         f"| Searched (within {cov.footprint_radius_m:.1f} m of the route, {cov.footprint}) | "
         f"{_km2(cov.covered_m2)}, **{_pct(cov.percent)}** |",
-        f"| Missed | {_km2(cov.missed_m2)}: {cov.missed_areas.count} patch{'' if cov.missed_areas.count == 1 else 'es'} drawn on the map, "
-        f"largest {_km2(cov.missed_areas.largest_m2)} |",
+        f"| Missed | {_missed(cov)} |",
         f"| Water cut off from the area's sea (not searched) | {_km2(cov.unreachable_water_m2)} |",
         f"| Water out of the vehicle's reach at this safety distance (not searched) | {_km2(cov.out_of_reach_m2)} |",
     ]
