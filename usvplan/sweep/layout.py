@@ -192,8 +192,14 @@ def _toured(
     The tour is solved again with each round of gap points: rounds are
     added while patches are missed, :data:`GAP_ROUNDS` of them, and more up
     to :data:`MAX_GAP_ROUNDS` while the route searches less than
-    :data:`GAP_AIM_PCT` of the target. Returns the parts, the tour's estimated transit length (metres) and the
-    laid route's coverage of ``target`` (percent; ``None`` without one).
+    :data:`GAP_AIM_PCT` of the target.
+
+    Returns
+    -------
+    parts, estimate, coverage_pct
+        The route's parts in sailing order, the tour's estimated transit
+        length (metres) and the laid route's coverage of ``target``
+        (percent; ``None`` without one).
     """
     order, estimate = _order(pieces, finder, start)
     parts = _parts(pieces, order, finder, start)
