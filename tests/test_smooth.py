@@ -137,6 +137,23 @@ def test_a_hook_of_a_cell_at_a_lane_end_is_joined_and_turned_within_the_radius(t
     assert np.array_equal(kept, route)
 
 
+def test_on_cells_coarser_than_the_radius_the_arc_is_of_the_vehicles_radius(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    # 20 m cells, a radius of 17.7 m: a right angle between legs of 38 m takes an arc of 17.7 m
+    # (it needs 17.7 m of each leg, at most half of it), where one of the cell's 20 m would not fit.
+    w = tiny_world(area=box(0, 0, 800, 800), safety=0.0, margin=40.0, resolution=20.0)
+    grid = FollowGrid(w.spec, w.free)
+    r = 17.7
+    route = np.array([[110.0, 410.0], [410.0, 410.0], [410.0, 448.0], [110.0, 448.0]])
+    out, _, stats = smooth_spans(route, [], grid, radius_m=r, every_corner=True)
+    assert stats.tight == 0 and stats.sharp == 0
+    assert stats.min_radius_m == pytest.approx(r)
+    radii = _turn_radii(out)
+    assert radii.min() == pytest.approx(r, rel=0.01)
+    # Each arc is tangent to its legs a radius before and after the corner: the legs keep their lines.
+    left = out[out[:, 0] < 410.0 - r - 1e-6]
+    assert np.all(np.isclose(left[:, 1], 410.0) | np.isclose(left[:, 1], 448.0))
+
+
 def test_a_hook_is_kept_where_joining_it_would_cut_through_an_obstacle(tiny_world) -> None:  # type: ignore[no-untyped-def]
     # The lane's end reaches round a rock: joining the hook would cross it.
     w = tiny_world(area=box(0, 0, 400, 400), obstacles=[box(296, 92, 303, 99)], safety=0.0, margin=20.0)

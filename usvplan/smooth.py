@@ -198,7 +198,7 @@ def _corner_curve(
         if arc is None and turn >= math.radians(REVERSAL_DEG):
             arc = _reversal(prev, v, q, u1, grid, radius_m)
         if arc is not None:
-            tally.min_radius_m = min(tally.min_radius_m, max(radius_m, grid.spec.resolution))
+            tally.min_radius_m = min(tally.min_radius_m, radius_m)
             return arc
     cut = min(0.5 * l1, 0.5 * l2, max(cut_for_radius(radius_m, turn), grid.spec.resolution))
     back = turn >= math.radians(REVERSAL_DEG)
@@ -234,8 +234,14 @@ def _clear_chain(grid: FollowGrid, chain: list[XY]) -> bool:
 def _fillet(
     prev: XY, v: XY, q: XY, u1: XY, u2: XY, turn: float, l1: float, l2: float, grid: FollowGrid, radius_m: float
 ) -> list[XY] | None:
-    """The arc of the turning radius tangent to both legs of corner ``v``, when it fits on them and is clear."""
-    r = max(radius_m, grid.spec.resolution)
+    """The arc of the turning radius tangent to both legs of corner ``v``, when it fits on them and is clear.
+
+    Of the vehicle's own radius, not the cell's where the cells are coarser:
+    the arc is checked clear on the cells like any curve, and a wider one
+    needs longer legs than the vehicle does (on 20 m cells at a radius of
+    17.7 m, 9 to 19 % of the tight corners on the test worlds were turned tight only for that).
+    """
+    r = radius_m
     t = r * math.tan(turn / 2.0)
     # The incoming leg may be partly used by the curve before: the arc begins on what is left of it.
     if t > min(0.5 * l1, math.dist(prev, v)) or t > 0.5 * l2:
@@ -261,9 +267,9 @@ def _reversal(prev: XY, v: XY, q: XY, u: XY, grid: FollowGrid, radius_m: float) 
     such turn is clear (the point is at the edge of the water, with the
     coast beside it), it is tried again short of ``v``, up to
     :data:`REVERSAL_BACK_RADII` radii back along the way in: the vehicle
-    turns where the water lets it.
+    turns where the water lets it. Of the vehicle's own radius, as :func:`_fillet`.
     """
-    r = max(radius_m, grid.spec.resolution)
+    r = radius_m
     l2 = math.dist(v, q)
     w = ((q[0] - v[0]) / l2, (q[1] - v[1]) / l2)
     for back in REVERSAL_BACK_RADII:
