@@ -61,9 +61,9 @@ class _Water:
 
 
 def _centres(world: GridWorld) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    rows, cols = np.nonzero(world.navigable_in_area)
-    s = world.spec
-    return rows, cols, s.west + (cols + 0.5) * s.resolution, s.north - (rows + 0.5) * s.resolution
+    r, c = np.nonzero(world.navigable_in_area)
+    rows, cols, s = r.astype(np.int64), c.astype(np.int64), world.spec
+    return rows, cols, (s.west + (cols + 0.5) * s.resolution).astype(np.float64), (s.north - (rows + 0.5) * s.resolution).astype(np.float64)
 
 
 def _frame(bearing: float, xs: npt.NDArray[np.float64], ys: npt.NDArray[np.float64], res: float) -> Frame:
