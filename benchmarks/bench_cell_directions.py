@@ -35,8 +35,9 @@ from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
+import shapely
 
-from usvplan.geometry import Mask, unit
+from usvplan.geometry import Mask
 from usvplan.grid.dilate import near_within
 from usvplan.grid.follow import FollowGrid
 from usvplan.grid.paths import PathFinder
@@ -45,7 +46,8 @@ from usvplan.params import GridParams
 from usvplan.sweep import SweepParams
 from usvplan.sweep import layout as L
 from usvplan.sweep.cells import Cell, Stretch, decompose, stretches
-from usvplan.sweep.frame import Frame, lane_offsets
+from usvplan.sweep.frame import Frame, frame_for
+from usvplan.sweep.layout import lay_estimate
 from usvplan.world import GridWorld
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -66,18 +68,10 @@ def _centres(world: GridWorld) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.in
     return rows, cols, (s.west + (cols + 0.5) * s.resolution).astype(np.float64), (s.north - (rows + 0.5) * s.resolution).astype(np.float64)
 
 
-def _frame(bearing: float, xs: npt.NDArray[np.float64], ys: npt.NDArray[np.float64], res: float) -> Frame:
-    """A lattice of bearing ``bearing`` over the cells at ``xs, ys``, its first lane S/2 inside."""
-    ux, uy = unit(bearing)
-    nx, ny = uy, -ux
-    across, along = xs * nx + ys * ny, xs * ux + ys * uy
-    s_min, s_max = float(across.min()) - res / 2, float(across.max()) + res / 2
-    return Frame(bearing, (ux, uy), (nx, ny), s_min, float(along.min()) - res, float(along.max()) + res, tuple(lane_offsets(s_max - s_min, S)))
-
-
-def _estimate(lines: list[list[Stretch]]) -> float:
-    sts = [st for line in lines for st in line]
-    return sum(st.t1 - st.t0 for st in sts) + 1.5 * S * len(sts)
+def _frame(world: GridWorld, bearing: float, xs: npt.NDArray[np.float64], ys: npt.NDArray[np.float64]) -> Frame:
+    """The pattern's frame (grid bearing ``bearing``) over the cells centred at ``xs, ys``: their hull, half a cell wider."""
+    cells = shapely.MultiPoint(np.column_stack([xs, ys])).convex_hull.buffer(world.spec.resolution / 2.0)
+    return frame_for(cells, SweepParams(spacing_m=S, angle_deg=bearing))
 
 
 def _cell_of_centres(frame: Frame, lines: list[list[Stretch]], cells: list[Cell], xs: npt.NDArray[np.float64], ys: npt.NDArray[np.float64]) -> npt.NDArray[np.int64]:
@@ -109,9 +103,9 @@ def _choices(world: GridWorld, finder: PathFinder, cells: list[Cell], label: npt
         sel = np.flatnonzero(label == k)
         if cell.lanes < args.min_lanes or not len(sel):
             continue
-        own = sum(st.t1 - st.t0 for st in cell.stretches) + 1.5 * S * cell.lanes
+        own = lay_estimate([list(cell.stretches)], S)
         water = _Water(world, _mask(world, rows[sel], cols[sel]))
-        est = {b: _estimate(stretches(water, _frame(b, xs[sel], ys[sel], world.spec.resolution), finder, S)) for b in BEARINGS}  # type: ignore[arg-type]
+        est = {b: lay_estimate(stretches(water, _frame(world, b, xs[sel], ys[sel]), finder, S), S) for b in BEARINGS}  # type: ignore[arg-type]
         best = min(est, key=lambda b: est[b])
         if est[best] < args.gain * own:
             out[k] = best
@@ -152,7 +146,7 @@ def _per_cell_pieces(world: GridWorld, finder: PathFinder, frame: Frame, lines: 
     pieces = L._stretch_pieces([[st for st in line if (st.line, st.t0) not in moved] for line in lines], frame)
     for group in _groups(world, label, choice):
         sel = np.flatnonzero(np.isin(label, group))
-        own = _frame(choice[group[0]], xs[sel], ys[sel], world.spec.resolution)
+        own = _frame(world, choice[group[0]], xs[sel], ys[sel])
         pieces += L._stretch_pieces(stretches(_Water(world, _mask(world, rows[sel], cols[sel])), own, finder, S), own)  # type: ignore[arg-type]
     return pieces, len(cells), len(choice)
 

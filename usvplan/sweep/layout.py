@@ -263,9 +263,8 @@ def _directions(
     for cand in candidates:
         frame = frame_for(area, cand)
         lines = stretches(world, frame, finder, params.spacing_m)
-        sts = [st for line in lines for st in line]
-        if sts:
-            ranked.append((sum(st.t1 - st.t0 for st in sts) + 1.5 * params.spacing_m * len(sts), len(ranked), frame, lines))
+        if any(lines):
+            ranked.append((lay_estimate(lines, params.spacing_m), len(ranked), frame, lines))
     if not ranked:
         return []
     given = [r for r in ranked if r[1] == 0]
@@ -279,6 +278,12 @@ def _directions(
     else:
         chosen = given + others[: DIRECTIONS_TOURED - len(given)]
     return [(frame, lines) for _, _, frame, lines in chosen]
+
+
+def lay_estimate(lines: list[list[Stretch]], spacing_m: float) -> float:
+    """The cheap estimate of a direction's route, metres: its stretches' length plus 1.5 S for each (its turn or transit)."""
+    sts = [st for line in lines for st in line]
+    return sum(st.t1 - st.t0 for st in sts) + 1.5 * spacing_m * len(sts)
 
 
 def _stretch_pieces(lines: list[list[Stretch]], frame: Frame) -> list[_Piece]:
