@@ -31,18 +31,14 @@ Figures are quoted in ``docs/benchmarks.md`` (issue 9).
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
 import shapely
+from layout_worlds import S, layout_world
 
 from usvplan.geometry import Mask
-from usvplan.grid.dilate import near_within
-from usvplan.grid.follow import FollowGrid
 from usvplan.grid.paths import PathFinder
-from usvplan.io.inputs import WorldRequest, load_world
-from usvplan.params import GridParams
 from usvplan.sweep import SweepParams
 from usvplan.sweep import layout as L
 from usvplan.sweep.cells import Cell, Stretch, decompose, stretches
@@ -50,8 +46,6 @@ from usvplan.sweep.frame import Frame, frame_for
 from usvplan.sweep.layout import lay_estimate
 from usvplan.world import GridWorld
 
-ROOT = Path(__file__).resolve().parent.parent
-S = 283.0
 BEARINGS = tuple(float(b) for b in np.arange(0.0, 180.0, 10.0))
 
 
@@ -160,12 +154,9 @@ def main() -> None:
     print("| world | direction | cells | moved | one direction km (coverage %) | per cell km (coverage %) | change |")
     print("|---|---:|---:|---:|---:|---:|---:|")
     for name in args.worlds.split(","):
-        folder = ROOT / "tests/data/worlds" / name
-        req = WorldRequest(area=str(folder / "area.geojson"), charts=(str(folder / "land.gpkg"),), grid=GridParams(resolution_m=20.0), safety_m=20.0)
-        loaded = load_world(req)
+        lw = layout_world(name)
+        loaded, finder, target = lw.loaded, lw.finder, lw.target
         world = loaded.world
-        finder = PathFinder(FollowGrid(world.spec, world.navigable, edge_band_m=world.safety_m))
-        target = near_within(world.navigable, world.searchable, S / 2.0, world.spec.resolution)
         for frame, lines in L._directions(loaded.area_local, world, SweepParams(spacing_m=S), finder):
             one = L._toured(world, L._stretch_pieces(lines, frame), finder, None, S / 2.0, target)
             pieces, cells, moved = _per_cell_pieces(world, finder, frame, lines, args)

@@ -16,7 +16,7 @@ LAYERS: list[set[str]] = [
     {"usvplan.datum"},
     {"usvplan.chart", "usvplan.grid.spec", "usvplan.grid.components", "usvplan.order.tour"},
     {"usvplan.grid", "usvplan.grid.line", "usvplan.grid.dilate", "usvplan.binarize", "usvplan.order.lkh"},
-    {"usvplan.grid.follow", "usvplan.sensor", "usvplan.order"},
+    {"usvplan.grid.follow", "usvplan.sensor", "usvplan.sailed", "usvplan.order"},
     {"usvplan.grid.paths"},
     # Readers and format writers: below the world model, taking plain values.
     {"usvplan.io", "usvplan.io.vector", "usvplan.io.atomic", "usvplan.io.geojson", "usvplan.io.gpx"},

@@ -21,6 +21,7 @@ from usvplan.io.inputs import LoadedWorld, load_world
 from usvplan.io.mapplot import (
     DPI,
     LONG_SIDE_PX,
+    TOO_NEAR_LABEL,
     MapDrawing,
     draw_map,
     fill_tail,
@@ -69,6 +70,7 @@ def expected_legend(m: Mission, d: MapDrawing) -> set[str]:
         "gap-filling point": bool(m.fill.points),
         "way round an obstacle": bool(m.spans),
         "obstacle met": bool(m.sim.bypasses),
+        TOO_NEAR_LABEL: m.sailed is not None and m.sailed.nearer_than(w.safety_m) > 0,
     }
     return out | {label for label, there in facts.items() if there}
 

@@ -24,6 +24,7 @@ from usvplan.io.inputs import LoadedWorld, WorldRequest, load_world
 from usvplan.mission import Mission, MissionParams
 from usvplan.params import GridParams
 from usvplan.pipeline import plan_mission
+from usvplan.report import mission_warnings
 from usvplan.sweep import SweepParams
 
 WORLDS = Path(__file__).resolve().parent / "data" / "worlds"
@@ -85,3 +86,16 @@ def test_the_route_is_within_the_bound_for_its_kind(planned: Planned) -> None:
     water = planned.loaded.area_local.difference(planned.land).area
     assert m.coverage.reachable_water_m2 == pytest.approx(water, rel=0.01)
     assert lower * 0.98 <= m.metrics.length_m <= BOUND[planned.name] * lower
+
+
+def test_the_tight_stretches_as_sailed_are_measured_on_the_files_land(planned: Planned) -> None:
+    m = planned.mission
+    sc = m.sailed
+    assert sc is not None and len(sc.sailed.tracks) == len(sc.clearances) > 0
+    # Each track's clearance is its vector distance to the land as the file has it.
+    for track, c in zip(sc.sailed.tracks, sc.clearances):
+        assert c.min_m == pytest.approx(LineString(track).distance(planned.land), abs=0.5)
+    # Every track stays within a turning diameter and a little of the route.
+    assert 0.0 < sc.sailed.max_deviation_m <= 2.5 * m.turn_radius_m
+    warned = any("tight stretch" in w for w in mission_warnings(m))
+    assert warned == (sc.nearer_than(SAFETY) > 0)

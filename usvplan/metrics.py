@@ -7,6 +7,7 @@ the vehicle may not enter is :func:`usvplan.grid.paths.simplify_clear`.)
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -75,29 +76,36 @@ def clearance(route: Points, obstacles: ObstacleSet, unknown: BaseGeometry | Non
     about 2 km, so that each exact distance is between small geometries and
     an STR-tree finds, for each chunk, the nearest tile.
     """
+    out = clearances([route], obstacles, unknown, spec)
+    return out[0] if out else Clearance(math.inf, None)
+
+
+def clearances(lines: Sequence[Points], obstacles: ObstacleSet, unknown: BaseGeometry | None, spec: GridSpec) -> list[Clearance]:
+    """:func:`clearance` of each of several polylines (each measured on its own; none for an empty one)."""
     parts = [g for g in list(obstacles.polygons) + list(obstacles.walls) if g is not None and not g.is_empty]
     if unknown is not None and not unknown.is_empty:
         parts += [g for g in shapely.get_parts(unknown) if not g.is_empty]
-    best: tuple[float, tuple[float, float] | None] = (math.inf, None)
-    if len(route) == 0:
-        return Clearance(math.inf, None)
-    if len(route) == 1:
-        route = np.vstack([route, route])
-    chunks = [LineString(route[i : i + 256]) for i in range(0, max(len(route) - 1, 1), 255)]
+    lines = [np.vstack([p, p]) if len(p) == 1 else p for p in lines if len(p)]
+    best: list[tuple[float, tuple[float, float] | None]] = [(math.inf, None)] * len(lines)
+    if not lines:
+        return []
+    owner, chunks = zip(*[(k, LineString(p[i : i + 256])) for k, p in enumerate(lines) for i in range(0, max(len(p) - 1, 1), 255)])
     if parts:
         tiles = _tiles(parts, 2000.0)
         tree = shapely.STRtree(tiles)
-        (ci, ti), dist = tree.query_nearest(chunks, return_distance=True, all_matches=False)
-        if len(dist):
-            k = int(np.argmin(dist))
-            x, y = shapely.get_coordinates(shapely.shortest_line(chunks[int(ci[k])], tiles[int(ti[k])]))[0]
-            best = (float(dist[k]), (float(x), float(y)))
+        (ci, ti), dist = tree.query_nearest(list(chunks), return_distance=True, all_matches=False)
+        for k in range(len(lines)):
+            mine = np.flatnonzero(np.asarray(owner)[ci] == k)
+            if len(mine):
+                j = mine[int(np.argmin(dist[mine]))]
+                x, y = shapely.get_coordinates(shapely.shortest_line(chunks[int(ci[j])], tiles[int(ti[j])]))[0]
+                best[k] = (float(dist[j]), (float(x), float(y)))
     mask = obstacles.mask
     if mask is not None and mask.any():
-        d, at = _mask_clearance(LineString(route), mask, spec)
-        if d < best[0]:
-            best = (d, at)
-    return Clearance(min_m=best[0], at=best[1])
+        for k, (d, at) in enumerate(_mask_clearances([LineString(p) for p in lines], mask, spec)):
+            if d < best[k][0]:
+                best[k] = (d, at)
+    return [Clearance(min_m=d, at=at) for d, at in best]
 
 
 def _tiles(parts: list[BaseGeometry], size: float) -> list[BaseGeometry]:
@@ -118,12 +126,14 @@ def _tiles(parts: list[BaseGeometry], size: float) -> list[BaseGeometry]:
     return out
 
 
-def _mask_clearance(line: BaseGeometry, mask: Mask, spec: GridSpec) -> tuple[float, tuple[float, float] | None]:
-    """Distance from a line to cells of ``mask`` taken as squares, metres."""
+def _mask_clearances(lines: list[LineString], mask: Mask, spec: GridSpec) -> list[tuple[float, tuple[float, float] | None]]:
+    """Distance from each line to cells of ``mask`` taken as squares, metres."""
     res = spec.resolution
-    pts = shapely.get_coordinates(shapely.segmentize(line, res / 2.0))
+    each = [shapely.get_coordinates(shapely.segmentize(line, res / 2.0)) for line in lines]
+    owner = np.concatenate([np.full(len(p), k) for k, p in enumerate(each)]) if each else np.zeros(0, dtype=np.int64)
+    pts = np.vstack(each) if each else np.zeros((0, 2))
     if not len(pts):
-        return math.inf, None
+        return [(math.inf, None)] * len(lines)
     r, c = spec.rowcol(pts[:, 0], pts[:, 1])
     r = np.clip(r, 0, spec.rows - 1)
     c = np.clip(c, 0, spec.cols - 1)
@@ -133,13 +143,17 @@ def _mask_clearance(line: BaseGeometry, mask: Mask, spec: GridSpec) -> tuple[flo
         crop = mask[r0:r1, c0:c1]
         if crop.any():
             break
-    dist = ndimage.distance_transform_edt(~crop, sampling=res)
-    rr = r - r0
-    cc = c - c0
-    d = dist[rr, cc]
-    # A square cell's edge is up to half a cell nearer than its centre.
-    k = int(np.argmin(d))
-    return max(float(d[k]) - res / 2.0, 0.0), (float(pts[k, 0]), float(pts[k, 1]))
+    d = ndimage.distance_transform_edt(~crop, sampling=res)[r - r0, c - c0]
+    out: list[tuple[float, tuple[float, float] | None]] = []
+    for k in range(len(lines)):
+        mine = np.flatnonzero(owner == k)
+        if not len(mine):
+            out.append((math.inf, None))
+            continue
+        j = mine[int(np.argmin(d[mine]))]
+        # A square cell's edge is up to half a cell nearer than its centre.
+        out.append((max(float(d[j]) - res / 2.0, 0.0), (float(pts[j, 0]), float(pts[j, 1]))))
+    return out
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ computes a plan.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -25,6 +26,7 @@ from usvplan.params import (
     require_non_negative,
     require_positive,
 )
+from usvplan.sailed import FollowParams, Sailed
 from usvplan.sensor import SensorParams
 from usvplan.sim import SimResult
 from usvplan.smooth import SmoothStats
@@ -202,6 +204,34 @@ class GapFill:
 
 
 @dataclass(frozen=True, eq=False)
+class SailedCheck:
+    """The route's tight stretches as a vehicle of the turning radius sails them (:mod:`usvplan.sailed`).
+
+    Attributes
+    ----------
+    follow
+        The model vehicle: its radius and look-ahead.
+    sailed
+        Its tracks there, and how far they stray from the route.
+    clearances
+        Each track's closest approach to a true obstacle.
+    """
+
+    follow: FollowParams
+    sailed: Sailed
+    clearances: tuple[Clearance, ...]
+
+    @property
+    def clearance(self) -> Clearance:
+        """The closest any track comes to a true obstacle (``inf`` with none)."""
+        return min(self.clearances, key=lambda c: c.min_m, default=Clearance(math.inf, None))
+
+    def nearer_than(self, distance_m: float) -> int:
+        """How many tracks come nearer than ``distance_m`` to a true obstacle."""
+        return sum(c.min_m < distance_m - 1e-6 for c in self.clearances)
+
+
+@dataclass(frozen=True, eq=False)
 class Mission:
     """A planned and simulated search.
 
@@ -234,6 +264,9 @@ class Mission:
         Unknown obstacles, metres (empty when none).
     timings_s
         Seconds spent in each stage.
+    sailed
+        The tight stretches of :attr:`gpx_route` as the vehicle would sail
+        them, or ``None`` where the route is not smoothed.
     """
 
     world: GridWorld
@@ -249,6 +282,7 @@ class Mission:
     fill: GapFill
     unknown: BaseGeometry
     timings_s: dict[str, float]
+    sailed: SailedCheck | None = None
 
     @property
     def route(self) -> Points:

@@ -39,7 +39,7 @@ from usvplan.geometry import XY, Mask, Points, as_points, bearing_deg
 from usvplan.grid.dilate import edge_band
 from usvplan.grid.follow import FollowGrid
 from usvplan.grid.paths import PathFinder, simplify_clear
-from usvplan.metrics import clearance, excursion, smoothness, turns
+from usvplan.metrics import clearance, clearances, excursion, smoothness, turns
 from usvplan.mission import (
     GapFill,
     Measured,
@@ -47,6 +47,13 @@ from usvplan.mission import (
     MissionParams,
     PathMetrics,
     Route,
+    SailedCheck,
+)
+from usvplan.sailed import (
+    FollowParams,
+    along_waypoints,
+    sail_tight_stretches,
+    tight_corners,
 )
 from usvplan.sensor import RangeSensor
 from usvplan.sim import SimResult, SimWorld, make_sim_world, sail_on, simulate
@@ -202,6 +209,7 @@ def plan_mission(
         gpx_route = simplify_clear(final.points, world.spec.resolution / 4.0, sw.grid) if smoothed else final.points
         raw_m = Measured(raw, measure_route(raw, sim, world, area, unknown_geom, params))
         final_m = Measured(final, measure_route(final, sim, world, area, unknown_geom, params)) if smoothed else raw_m
+        sailed = sail_check(final.points, gpx_route, world, unknown_geom, params.aimed_turn_radius_m) if smoothed else None
     return Mission(
         world=world,
         params=params,
@@ -216,7 +224,15 @@ def plan_mission(
         fill=fill,
         unknown=unknown_geom,
         timings_s=times.seconds,
+        sailed=sailed,
     )
+
+
+def sail_check(smoothed: Points, waypoints: Points, world: GridWorld, unknown: BaseGeometry, radius_m: float) -> SailedCheck:
+    """The tight stretches of the ``smoothed`` route, sailed on its ``waypoints`` by a vehicle of ``radius_m`` (:mod:`usvplan.sailed`), and their clearance."""
+    follow = FollowParams(radius_m=radius_m)
+    sailed = sail_tight_stretches(waypoints, follow, along_waypoints(smoothed, waypoints, tight_corners(smoothed, radius_m)))
+    return SailedCheck(follow=follow, sailed=sailed, clearances=tuple(clearances(list(sailed.tracks), world.obstacles, unknown, world.spec)))
 
 
 class _Smoother:

@@ -154,6 +154,20 @@ class Safety(Clearance):
 
 
 @dataclass(frozen=True)
+class SailedAtRadius:
+    """The route's tight stretches as a vehicle of the turning radius sails them (:mod:`usvplan.sailed`)."""
+
+    model: str
+    look_ahead_m: float | None
+    stretches: int
+    max_deviation_m: float | None
+    max_deviation_at: LonLat | None
+    min_clearance_m: float | None
+    min_clearance_at: LonLat | None
+    stretches_within_safety: int
+
+
+@dataclass(frozen=True)
 class Turning:
     turn_radius_m: float | None
     min_radius_m: float | None
@@ -163,6 +177,7 @@ class Turning:
     corners_sharp: int
     corners_turned_back: int
     max_turn_deg: float | None
+    sailed_at_radius: SailedAtRadius | None
 
 
 @dataclass(frozen=True)
@@ -370,7 +385,8 @@ def mission_warnings(m: Mission) -> tuple[str, ...]:
     """What the coordinator must know of the plan itself: where it falls short of what was asked.
 
     Lanes and legs not sailed; the route closer to an obstacle than
-    ``--safety``; turns the vehicle cannot make within its radius; a
+    ``--safety``; turns the vehicle cannot make within its radius, and the
+    places where a vehicle of that radius would sail nearer an obstacle; a
     spacing wider than the sweep width; a launch position not used; water
     cut off or out of reach over 1 % of the area's water; coverage short.
     """
@@ -379,7 +395,7 @@ def mission_warnings(m: Mission) -> tuple[str, ...]:
         if r.status in ("skipped", "stopped", "partial"):
             what = f"lane {r.lane}" if r.lane is not None else f"{r.kind} leg {r.index}"
             out.append(f"{what} {r.status}: {r.reason}")
-    out += _clearance_warnings(m) + _turn_warnings(m) + _coverage_warnings(m) + _start_warnings(m)
+    out += _clearance_warnings(m) + _turn_warnings(m) + _sailed_warnings(m) + _coverage_warnings(m) + _start_warnings(m)
     return tuple(out)
 
 
@@ -406,6 +422,17 @@ def _turn_warnings(m: Mission) -> list[str]:
         return [f"{max(st.tight, 1)} corner(s) of the route turn tighter than the turning radius {r:.1f} m "
                 f"(tightest {st.min_radius_m:.1f} m, sharpest turn {sharpest:.0f} degrees){back}"]
     return []
+
+
+def _sailed_warnings(m: Mission) -> list[str]:
+    """Where a vehicle that turns no tighter than the radius would come nearer an obstacle than the safety distance."""
+    sc = m.sailed
+    if sc is None or sc.clearance.min_m >= m.world.safety_m - 1e-6:
+        return []
+    n = sc.nearer_than(m.world.safety_m)
+    return [f"sailed by a vehicle that turns no tighter than {m.turn_radius_m:.1f} m, {n} of the route's {len(sc.sailed.tracks)} "
+            f"tight stretch(es) come nearer an obstacle than the safety distance {m.world.safety_m:g} m "
+            f"(the nearest {sc.clearance.min_m:.1f} m, marked on the map): such a vehicle must turn on the spot there, or not go"]
 
 
 def _coverage_warnings(m: Mission) -> list[str]:
@@ -472,7 +499,7 @@ def build_report(
         path=path,
         smoothness=final.smoothness,
         safety=Safety(**_fields(final.safety), safety_m=rounded(m.world.safety_m, 3)),
-        turning=_turning(m, final.smoothness),
+        turning=_turning(m, pos),
         before_smoothing=_route_figures(m.raw.metrics, pos) if m.smoothing is not None else None,
         lanes=_lanes(m),
         cells=_cells(m),
@@ -506,7 +533,7 @@ def _parameters(m: Mission, info: RunInfo, pos: _Positions) -> Parameters:
     )
 
 
-def _turning(m: Mission, sm: SmoothnessFigures) -> Turning:
+def _turning(m: Mission, pos: _Positions) -> Turning:
     st = m.smoothing
     return Turning(
         turn_radius_m=rounded(m.turn_radius_m, 3),
@@ -517,7 +544,29 @@ def _turning(m: Mission, sm: SmoothnessFigures) -> Turning:
         corners_sharp=st.sharp if st is not None else 0,
         corners_turned_back=st.turned_back if st is not None else 0,
         max_turn_deg=_sharpest(m),
+        sailed_at_radius=_sailed(m, pos),
     )
+
+
+def _sailed(m: Mission, pos: _Positions) -> SailedAtRadius | None:
+    sc = m.sailed
+    if sc is None:
+        return None
+    cl = sc.clearance
+    return SailedAtRadius(
+        model=SAILED_MODEL,
+        look_ahead_m=rounded(sc.follow.lookahead, 3),
+        stretches=len(sc.sailed.tracks),
+        max_deviation_m=rounded(sc.sailed.max_deviation_m, 2),
+        max_deviation_at=pos(sc.sailed.at),
+        min_clearance_m=rounded(cl.min_m, 2),
+        min_clearance_at=pos(cl.at),
+        stretches_within_safety=sc.nearer_than(m.world.safety_m),
+    )
+
+
+#: What the report says the tight stretches were sailed with.
+SAILED_MODEL = "pure pursuit at constant speed, turning no tighter than the turning radius"
 
 
 def _sharpest(m: Mission) -> float | None:

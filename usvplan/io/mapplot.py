@@ -66,6 +66,9 @@ _LANES = "#2171b5"
 _TRANSIT = "#f16913"
 _FILL = "#c51b8a"
 _BYPASS = "#6a3d9a"
+_TOO_NEAR = "#ff4500"
+#: The legend of the tight stretches that a vehicle of the turning radius sails too near land.
+TOO_NEAR_LABEL = "tight turn: at the turning radius, nearer land than the safety distance"
 _GRATICULE = "#6e6e6e"
 
 # Layers, bottom to top.
@@ -463,6 +466,7 @@ class _Plan:
         self.hits = np.array([e.hit for e in m.sim.bypasses], dtype=np.float64).reshape(-1, 2)
         self.fill_points = np.asarray(m.fill.points, dtype=np.float64).reshape(-1, 2)
         self.small = _small_patches(m, px_per_m)
+        self.too_near = _too_near(m)
         self.lane_labels: tuple[int, ...] = ()
         self.circled = 0
 
@@ -488,6 +492,9 @@ class _Plan:
             out.append(Line2D([], [], color=_BYPASS, lw=1.8, label="way round an obstacle"))
         if len(self.hits):
             out.append(Line2D([], [], marker="o", color="#ffd92f", mec="black", lw=0, ms=7, label="obstacle met"))
+        if self.too_near:
+            out.append(Line2D([], [], marker="X", color=_TOO_NEAR, mec="white", lw=1.5, ms=9,
+                              label=TOO_NEAR_LABEL))
         if m.plan.csp is not None:
             out.append(Line2D([], [], marker="^", color="#2ca02c", mec="black", lw=0, ms=10, label="commence search point"))
         if len(m.route):
@@ -528,10 +535,23 @@ class _Plan:
                     zorder=_Z_MARKS)
         if len(self.hits):
             ax.plot(self.hits[:, 0], self.hits[:, 1], "o", color="#ffd92f", mec="black", ms=6, zorder=_Z_MARKS)
+        for track, at in self.too_near:
+            ax.plot(track[:, 0], track[:, 1], color=_TOO_NEAR, lw=1.5, zorder=_Z_MARKS)
+            # Marked where it comes nearest: the track itself is a few pixels long at the map's scale.
+            ax.plot(at[0], at[1], "X", color=_TOO_NEAR, mec="white", ms=9, zorder=_Z_MARKS)
         if m.plan.csp is not None:
             ax.plot(*m.plan.csp, "^", color="#2ca02c", ms=11, mec="black", zorder=_Z_MARKS + 1)
         if len(m.route):
             ax.plot(m.route[-1, 0], m.route[-1, 1], "s", color="#d62728", ms=9, mec="black", zorder=_Z_MARKS + 1)
+
+
+def _too_near(m: Mission) -> list[tuple[npt.NDArray[np.float64], tuple[float, float]]]:
+    """The tight stretches' tracks (:mod:`usvplan.sailed`) that come nearer an obstacle than the safety distance, with where."""
+    sc = m.sailed
+    if sc is None:
+        return []
+    return [(track, c.at) for track, c in zip(sc.sailed.tracks, sc.clearances)
+            if c.at is not None and c.min_m < m.world.safety_m - 1e-6]
 
 
 def _small_patches(m: Mission, px_per_m: float) -> npt.NDArray[np.float64]:

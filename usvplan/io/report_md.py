@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 
-from usvplan.report import BypassNote, CoverageSection, Report
+from usvplan.report import BypassNote, CoverageSection, Report, SailedAtRadius
 from usvplan.units import NM_M
 
 MAX_BYPASS_ROWS = 30
@@ -157,12 +157,22 @@ def _route(r: Report) -> list[str]:
         f"| Closest approach to an obstacle | {_m(safety.min_clearance_m, 1)} (safety distance {safety.safety_m:g} m) |",
         f"| Sharpest turn | {turning.max_turn_deg if turning.max_turn_deg is not None else '-'}° |",
         f"| Turning radius {turning.turn_radius_m:g} m held | {'yes' if turning.satisfied else 'no'} |",
+        *_sailed(turning.sailed_at_radius, safety.safety_m),
         f"| Outside the search area | {(path.outside_area_length_m or 0.0) / 1000:.2f} km, at most {_m(path.outside_area_max_m)} |",
         f"| GPX | {path.gpx_routes} chained route{'' if path.gpx_routes == 1 else 's'}, {path.gpx_route_points} points |"
         if path.gpx_routes
         else f"| GPX | not written ({path.gpx_route_points} turn points) |",
         "",
     ]
+
+
+def _sailed(sa: SailedAtRadius | None, safety_m: float | None) -> list[str]:
+    """The tight turns as a vehicle that turns no tighter than the radius sails them (:mod:`usvplan.sailed`)."""
+    if sa is None or not sa.stretches:
+        return []
+    within = f"; {sa.stretches_within_safety} nearer than the safety distance {safety_m:g} m" if sa.stretches_within_safety else ""
+    return [f"| Tight turns, as a vehicle of that radius sails them | {sa.stretches}: up to {_m(sa.max_deviation_m, 1)} off the route, "
+            f"{_m(sa.min_clearance_m, 1)} from the nearest obstacle{within} |"]
 
 
 def _ratio(length: float | None, bound: float | None) -> str:
