@@ -70,7 +70,7 @@ def expected_legend(m: Mission, d: MapDrawing) -> set[str]:
         "gap-filling point": bool(m.fill.points),
         "way round an obstacle": bool(m.spans),
         "obstacle met": bool(m.sim.bypasses),
-        TOO_NEAR_LABEL: m.sailed is not None and m.sailed.nearer_than(w.safety_m) > 0,
+        TOO_NEAR_LABEL: m.sailed is not None and not m.params.turns_on_the_spot and m.sailed.nearer_than(w.safety_m) > 0,
     }
     return out | {label for label, there in facts.items() if there}
 
@@ -210,7 +210,7 @@ def test_bay_graticule_labels_where_the_lines_cross_the_edges(bay: Mission, bay_
 
 def test_bay_lanes_are_numbered_in_sailing_order(bay: Mission, bay_map: tuple[MapDrawing, Path]) -> None:
     d, _ = bay_map
-    assert d.lane_labels == tuple(lane.number for lane in bay.plan.sailed_lanes) == tuple(range(1, 29))
+    assert d.lane_labels == tuple(lane.number for lane in bay.plan.sailed_lanes) == tuple(range(1, len(bay.plan.sailed_lanes) + 1))
     texts = {t.get_text() for t in d.axes.texts}
     assert {str(n) for n in d.lane_labels} <= texts
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -9,8 +10,11 @@ import pytest
 import shapely
 from shapely.geometry import LineString, box
 
+from usvplan.coverage import MissedPatch
+from usvplan.fill import gap_targets
 from usvplan.forked import fork_available
 from usvplan.geometry import length
+from usvplan.grid.dilate import turnable
 from usvplan.grid.follow import FollowGrid
 from usvplan.grid.paths import PathFinder
 from usvplan.io.inputs import LoadedWorld
@@ -181,3 +185,50 @@ def test_directions_laid_side_by_side_give_the_sequential_route(tiny_world, monk
     alone = cell_layout(AREA, world, params)
     assert len(pids) == 3
     assert [(leg.kind, leg.start, leg.end) for leg in side.legs] == [(leg.kind, leg.start, leg.end) for leg in alone.legs]
+
+
+# Land over the east of the area, with a dead-end creek 34 m wide along the lane line y = 350: a few
+# cells of navigable water at safety 5 m, where a vehicle turning on 15 m cannot turn back.
+CREEK_LAND = box(600.0, -50.0, 1050.0, 650.0).difference(box(590.0, 333.0, 900.0, 367.0))
+TURN_R = 15.0
+
+
+def _ends_in_the_creek(plan) -> list[tuple[float, float]]:  # type: ignore[no-untyped-def]
+    return [p for leg in plan.legs for p in (leg.start, leg.end) if p[0] > 640.0 and 330.0 < p[1] < 370.0]
+
+
+def test_lanes_end_and_gap_points_lie_where_the_vehicle_can_turn_back(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    world = world_of(tiny_world, [CREEK_LAND])
+    turn = turnable(world.navigable, TURN_R, world.spec.resolution)
+    # The creek is navigable but too narrow to turn in; the open water is not.
+    assert world.navigable[world.spec.rowcol(np.array([800.0]), np.array([350.0]))].all()
+    assert not turn[world.spec.rowcol(np.array([800.0]), np.array([350.0]))].any()
+    assert turn[world.spec.rowcol(np.array([300.0]), np.array([300.0]))].all()
+    plan = cell_layout(AREA, world, dataclasses.replace(PARAMS, turn_radius_m=TURN_R))
+    for lane in plan.lanes:
+        assert lane.start is not None and lane.end is not None
+        for p in (lane.start, lane.end):
+            assert turn[world.spec.rowcol(np.array([p[0]]), np.array([p[1]]))].all()
+    assert _ends_in_the_creek(plan) == []
+    # A vehicle that turns on the spot is sent up the creek (and its lane there turns back at its end).
+    pivot = cell_layout(AREA, world, PARAMS)
+    assert max(p[0] for p in _ends_in_the_creek(pivot)) > 850.0
+
+
+def test_a_patch_is_searched_as_far_as_the_footprint_reaches(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    # The creek ends in a pool, the patch's deepest water, far beyond the footprint from the mouth.
+    land = box(600.0, -50.0, 1050.0, 650.0).difference(box(590.0, 333.0, 900.0, 367.0).union(box(840.0, 290.0, 900.0, 410.0)))
+    world = world_of(tiny_world, [land])
+    spec = world.spec
+    rows, cols = np.nonzero(world.searchable)
+    x, _ = spec.xy(rows, cols)
+    missed = np.zeros_like(world.searchable)
+    missed[rows[x > 600.0], cols[x > 600.0]] = True
+    r, c = np.nonzero(missed)
+    box_r, box_c = slice(int(r.min()), int(r.max()) + 1), slice(int(c.min()), int(c.max()) + 1)
+    patch = MissedPatch(rows=box_r, cols=box_c, mask=missed[box_r, box_c])
+    # The vehicle may be only west of x = 620, the creek's mouth.
+    reach = world.navigable & (spec.xy(*np.indices(world.navigable.shape))[0] < 620.0)
+    points = gap_targets(world, reach, [patch], 50.0, 100.0, (0.0, 0.0))
+    # The pool lies 220 m beyond the footprint; the creek's first 50 m are searched from the mouth.
+    assert points and all(p[0] < 620.0 for p in points)

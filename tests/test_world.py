@@ -10,7 +10,7 @@ from shapely.geometry import LineString, Point, Polygon, box
 from shapely.ops import split
 
 from usvplan.errors import AreaOnLandError, GridTooLargeError
-from usvplan.grid.dilate import dilate_mask, near_within
+from usvplan.grid.dilate import dilate_mask, near_within, turnable
 from usvplan.grid.spec import grid_spec_for
 from usvplan.params import GridParams
 from usvplan.world import ObstacleSet
@@ -111,6 +111,26 @@ def test_near_within_agrees_with_the_distance_transform(seed: int) -> None:
         assert np.array_equal(got, exact), dist
         # Cells of the mask itself are always near it.
         assert not (among & mask & ~got).any()
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("radius", [17.7, 35.0])
+def test_turnable_cells_lie_on_a_circle_wholly_in_the_water(seed: int, radius: float) -> None:
+    """Brute force: a cell is turnable iff it is within r of a centre at least r + half a cell from every blocked centre."""
+    rng = np.random.default_rng(seed)
+    res = 10.0
+    nav = rng.random((40, 50)) > rng.uniform(0.05, 0.25)
+    got = turnable(nav, radius, res)
+    rr, cc = np.indices(nav.shape)
+    blocked = np.argwhere(~nav)
+    centre = np.array([[nav[r, c] and bool(np.all(np.hypot(blocked[:, 0] - r, blocked[:, 1] - c) * res >= radius + res / 2.0))
+                        for c in range(nav.shape[1])] for r in range(nav.shape[0])])
+    cr, cc2 = np.nonzero(centre)
+    want = np.zeros_like(nav)
+    for r, c in zip(cr, cc2):
+        want |= np.hypot(rr - r, cc - c) * res <= radius
+    assert np.array_equal(got, want & nav)
+    assert not (got & ~nav).any()
 
 
 def test_lake_inside_an_island_is_water_but_unreachable(tiny_world) -> None:  # type: ignore[no-untyped-def]

@@ -82,6 +82,9 @@ def gap_targets(
         # Nearest reachable cell to every cell of the crop.
         dreach, (ir, ic) = ndimage.distance_transform_edt(~reach, sampling=res, return_indices=True)
         rr, cc = np.indices(left.shape)
+        # What lies beyond the footprint of every reachable cell cannot be searched from there: the
+        # rest of the patch can (a patch up a narrow creek is searched as far as the footprint reaches).
+        left &= dreach <= radius_m
         while left.sum() * cell >= min_area_m2 and len(out) < max_points:
             depth = ndimage.distance_transform_edt(left, sampling=res)
             m = int(np.argmax(depth))

@@ -7,6 +7,7 @@ computes a plan.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -67,6 +68,11 @@ class MissionParams:
     sweep_width_m
         IAMSAR's sweep width W, metres: coverage is measured on a band W/2
         either side of the route; ``None`` for what the sensor gives.
+    turns_on_the_spot
+        The vehicle can turn on the spot (twin thrusters): the chart-aware
+        layout may end lanes and visit gap points where a U-turn of the
+        turning radius does not fit. Otherwise it does not
+        (:attr:`layout_sweep`).
     """
 
     sweep: SweepParams
@@ -80,6 +86,7 @@ class MissionParams:
     turn_radius_m: float | None = None
     seed: int = 0
     sweep_width_m: float | None = None
+    turns_on_the_spot: bool = False
 
     def __post_init__(self) -> None:
         require_choice(self.planner, frozenset(PLANNERS), "planner")
@@ -102,6 +109,13 @@ class MissionParams:
     def aimed_turn_radius_m(self) -> float:
         """The turning radius in effect, metres: the one asked for, else the vehicle's."""
         return self.turn_radius_m if self.turn_radius_m is not None else self.vehicle.turn_radius_m
+
+    @property
+    def layout_sweep(self) -> SweepParams:
+        """The sweep's parameters as the layout takes them: the turning radius it leaves room for, unless the vehicle turns on the spot."""
+        if self.turns_on_the_spot:
+            return dataclasses.replace(self.sweep, turn_radius_m=None)
+        return self.sweep if self.sweep.turn_radius_m is not None else dataclasses.replace(self.sweep, turn_radius_m=self.aimed_turn_radius_m)
 
 
 @dataclass(frozen=True, eq=False)

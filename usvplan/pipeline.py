@@ -176,7 +176,7 @@ def plan_mission(
     times = StageTimes()
     with times.stage("sweep"):
         # The layout plans its own lanes' band, S/2: a wider spacing than the sweep width is the user's choice.
-        plan = plan if plan is not None else lay(area, world, params.sweep, params.sweep.spacing_m / 2.0)
+        plan = plan if plan is not None else lay(area, world, params.layout_sweep, params.sweep.spacing_m / 2.0)
     with times.stage("true_world"):
         avoider, sw = vehicle_world(world, true_world(world, unknown, params.sensor.range_m), params)
     with times.stage("simulate"):

@@ -87,6 +87,7 @@ class Parameters:
     speed_kn: float | None
     turn_rate_deg_s: float | None
     turn_radius_m: float | None
+    turns_on_the_spot: bool
     start: LonLat | None
     seed: int
 
@@ -129,6 +130,7 @@ class Cells:
     gap_visit_length_m: float | None
     tour_estimate_m: float | None
     planned_coverage_percent: float | None
+    too_narrow_to_turn_m2: float | None
 
 
 @dataclass(frozen=True)
@@ -427,7 +429,8 @@ def _turn_warnings(m: Mission) -> list[str]:
 def _sailed_warnings(m: Mission) -> list[str]:
     """Where a vehicle that turns no tighter than the radius would come nearer an obstacle than the safety distance."""
     sc = m.sailed
-    if sc is None or sc.clearance.min_m >= m.world.safety_m - 1e-6:
+    # A vehicle that turns on the spot does not sail these places on a circle.
+    if sc is None or m.params.turns_on_the_spot or sc.clearance.min_m >= m.world.safety_m - 1e-6:
         return []
     n = sc.nearer_than(m.world.safety_m)
     return [f"sailed by a vehicle that turns no tighter than {m.turn_radius_m:.1f} m, {n} of the route's {len(sc.sailed.tracks)} "
@@ -446,7 +449,7 @@ def _coverage_warnings(m: Mission) -> list[str]:
         share = 100.0 * cov.missed_m2 / cov.reachable_water_m2 if cov.reachable_water_m2 > 0 else 0.0
         out.append(f"{cov.missed_m2 / 1e6:.3f} km2 ({share:.2f} %) of the water to search is not searched by the route, "
                    f"in {cov.missed_count_all} piece(s): {cov.missed_count} patch(es) of {cov.min_missed_m2 / 1e6:.3f} km2 or more "
-                   f"drawn on the map, the largest {cov.missed_largest_m2 / 1e6:.3f} km2")
+                   f"drawn on the map, the largest {cov.missed_largest_m2 / 1e6:.3f} km2{_narrow_note(m)}")
     water = cov.reachable_water_m2 + cov.unreachable_water_m2 + cov.out_of_reach_m2
     for figure, what in (
         (cov.unreachable_water_m2, "is cut off from the area's sea on the chart(s) and not searched"),
@@ -456,6 +459,15 @@ def _coverage_warnings(m: Mission) -> list[str]:
         if water > 0 and figure > 0.01 * water:
             out.append(f"{figure / 1e6:.3f} km2 ({100 * figure / water:.1f} %) of the area's water {what}")
     return out
+
+
+def _narrow_note(m: Mission) -> str:
+    """Why some of the missed water is: the layout does not go where the vehicle cannot turn back."""
+    narrow = m.plan.narrow_m2
+    if narrow <= 0.0:
+        return ""
+    return (f"; {narrow / 1e6:.3f} km2 of the water lies up channels too narrow for a U-turn of the turning radius "
+            f"{m.turn_radius_m:.1f} m, where no lane ends and no gap is visited (--turns-on-the-spot for a vehicle that can)")
 
 
 def _start_warnings(m: Mission) -> list[str]:
@@ -528,6 +540,7 @@ def _parameters(m: Mission, info: RunInfo, pos: _Positions) -> Parameters:
         speed_kn=rounded(m.params.vehicle.speed_kn, 3),
         turn_rate_deg_s=rounded(m.params.vehicle.turn_rate_deg_s, 3),
         turn_radius_m=rounded(m.turn_radius_m, 3),
+        turns_on_the_spot=m.params.turns_on_the_spot,
         start=pos(sweep.start),
         seed=m.params.seed,
     )
@@ -604,6 +617,7 @@ def _cells(m: Mission) -> Cells:
         gap_visit_length_m=rounded(kinds.get("fill", 0.0)),
         tour_estimate_m=rounded(plan.tour_estimate_m) if plan.tour_estimate_m is not None else None,
         planned_coverage_percent=rounded(plan.planned_coverage_pct, 3) if plan.planned_coverage_pct is not None else None,
+        too_narrow_to_turn_m2=rounded(plan.narrow_m2),
     )
 
 

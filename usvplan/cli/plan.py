@@ -85,6 +85,7 @@ NoFill = Annotated[bool, _opt("--no-fill", help="Do not sail gap-filling legs to
 MinCoverage = Annotated[float | None, _opt("--min-coverage", metavar="PCT", help="Exit with status 3 when the plan covers less than PCT percent of the reachable water (the files are still written).")]
 Seed = Annotated[int, _opt("--seed", metavar="N", help="Seed for planners that draw random numbers.")]
 Speed = Annotated[float, _opt("--speed", metavar="KN", panel=VEHICLE, help="Vehicle speed, knots.")]
+TurnsOnTheSpot = Annotated[bool, _opt("--turns-on-the-spot", panel=VEHICLE, help="The vehicle can turn on the spot (twin thrusters): lanes may end, and gap-filling points lie, where a U-turn of the turning radius does not fit (by default they do not).")]
 TurnRate = Annotated[float, _opt("--turn-rate", metavar="DEG/S", panel=VEHICLE, help="Vehicle's largest rate of turn, degrees per second.")]
 Out = Annotated[Path | None, _opt("--out", metavar="DIR", panel=o.OUTPUT, help="Write the files of --formats into DIR (created if missing). Without --out or -o the GeoJSON goes to stdout.")]
 Output = Annotated[str | None, _opt("--output", "-o", metavar="FILE|-", panel=o.OUTPUT, help="Write the GeoJSON to FILE, or to stdout with - (the default without --out).")]
@@ -129,6 +130,7 @@ def plan_command(
     planner: Planner = "improved",
     no_smooth: NoSmooth = False,
     turn_radius: TurnRadius = None,
+    turns_on_the_spot: TurnsOnTheSpot = False,
     footprint: Footprint = "swath",
     sweep_width: SweepWidth = None,
     no_fill: NoFill = False,
@@ -164,7 +166,8 @@ def plan_command(
     say = Messages(quiet=quiet, verbose=verbose)
     params = mission_params(spacing=spacing, angle=angle, sweep=sweep, sensor_range=world.sensor_range, speed=speed,
                             turn_rate=turn_rate, planner=planner, smooth=not no_smooth, fill=not no_fill,
-                            footprint=footprint, sweep_width=sweep_width, turn_radius=turn_radius, seed=seed)
+                            footprint=footprint, sweep_width=sweep_width, turn_radius=turn_radius, seed=seed,
+                            turns_on_the_spot=turns_on_the_spot)
     datum_area = parse_datum(area, datum, radius, box, angle)
     files = PlanFiles(
         folder=out, geojson=output, formats=parse_formats(formats, map_too=not no_map),
@@ -239,6 +242,7 @@ def _fleet_output(out: Path | None, output: str | None, files: PlanFiles, gpx: G
 def mission_params(
     *, spacing: float | None, angle: float | None, sweep: str, sensor_range: float, speed: float, turn_rate: float,
     planner: str, smooth: bool, fill: bool, footprint: str, sweep_width: float | None, turn_radius: float | None, seed: int,
+    turns_on_the_spot: bool = False,
 ) -> MissionParams:
     """The mission's parameters from the options (launch position and true north are placed once the world is loaded)."""
     sensor = SensorParams(range_m=sensor_range)
@@ -257,6 +261,7 @@ def mission_params(
         turn_radius_m=turn_radius,
         seed=seed,
         sweep_width_m=sweep_width,
+        turns_on_the_spot=turns_on_the_spot,
     )
 
 

@@ -114,3 +114,36 @@ def _eroded(mask: Mask) -> Mask:
     out[:, 1:] &= rows_min[:, :-1]
     out[:, :-1] &= rows_min[:, 1:]
     return out
+
+
+def turnable(navigable: Mask, radius_m: float, resolution_m: float) -> Mask:
+    """The navigable cells on a circle of radius ``radius_m`` that lies wholly in the navigable water.
+
+    Where a vehicle with that turning radius can turn back (a U-turn is two
+    such half circles, a loop one whole): its track may end there and come
+    back. A circle is centred on a cell whose centre is at least
+    ``radius_m`` plus half a cell from every cell that is not navigable (so
+    the circle stays in navigable cells); the cells within ``radius_m`` of
+    such a centre are on one. An opening of the mask by a disk, in cells:
+    exact to a cell, and on the cautious side (a circle centred between
+    cells is not tried).
+
+    Parameters
+    ----------
+    navigable
+        Where the vehicle may be.
+    radius_m
+        The turning radius, metres.
+    resolution_m
+        The cell size, metres.
+    """
+    centres = ndimage.binary_erosion(navigable, structure=_disk(radius_m + resolution_m / 2.0, resolution_m, strict=True), border_value=1)
+    return np.asarray(ndimage.binary_dilation(centres, structure=_disk(radius_m, resolution_m, strict=False)) & navigable)
+
+
+def _disk(radius_m: float, resolution_m: float, strict: bool) -> Mask:
+    """Cell offsets whose centres are within ``radius_m`` (``strict``: nearer than it) of the middle cell's."""
+    k = int(math.ceil(radius_m / resolution_m))
+    r, c = np.mgrid[-k : k + 1, -k : k + 1]
+    d = np.hypot(r, c) * resolution_m
+    return np.asarray(d < radius_m if strict else d <= radius_m)

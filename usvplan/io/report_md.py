@@ -105,8 +105,8 @@ def _search(r: Report) -> list[str]:
     return lines + [
         f"| Pattern | {pattern} |",
         *[f"| {'Commence search point' if k.name == 'CSP' else 'End'} ({k.name}) | {k.position} |" for k in r.marks],
-        f"| Vehicle | {p.speed_kn:g} kn, turn rate {p.turn_rate_deg_s:g}°/s (radius {p.turn_radius_m:.1f} m), "
-        f"safety distance {p.safety_m:g} m |",
+        f"| Vehicle | {p.speed_kn:g} kn, turn rate {p.turn_rate_deg_s:g}°/s (radius {p.turn_radius_m:.1f} m"
+        f"{', turns on the spot' if p.turns_on_the_spot else ''}), safety distance {p.safety_m:g} m |",
         f"| Sensor | range {p.sensor_range_m:g} m |",
         "",
     ]
@@ -127,6 +127,9 @@ def _coverage(r: Report) -> list[str]:
         f"| Water cut off from the area's sea (not searched) | {_km2(cov.unreachable_water_m2)} |",
         f"| Water out of the vehicle's reach at this safety distance (not searched) | {_km2(cov.out_of_reach_m2)} |",
     ]
+    narrow = r.cells.too_narrow_to_turn_m2
+    if narrow:
+        lines.append(f"| Water up channels too narrow to turn back in (searched only as far as the footprint reaches) | {_km2(narrow)} |")
     fill = cov.gap_filling
     if fill.before is not None:
         lines.append(f"| Before gap-filling | {_pct(fill.before.percent)} ({fill.points} gap-filling points sailed) |")

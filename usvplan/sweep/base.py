@@ -59,6 +59,11 @@ class SweepParams:
         (:mod:`usvplan.sweep.layout`); ``"lanes"``: whole-area lanes, every
         charted obstacle across them met by the sensor (the paper's set-up,
         :mod:`usvplan.sweep.parallel`).
+    turn_radius_m
+        With the chart-aware layout: the vehicle's turning radius, metres.
+        Lanes end, and gap-filling points lie, only where a U-turn of it
+        fits in the navigable water (:func:`usvplan.grid.dilate.turnable`).
+        ``None``: anywhere (a vehicle that turns on the spot).
     """
 
     spacing_m: float
@@ -67,12 +72,15 @@ class SweepParams:
     grid_north_deg: float = 0.0
     bridge_factor: float = 3.0
     layout: Layout = "cells"
+    turn_radius_m: float | None = None
 
     def __post_init__(self) -> None:
         require_positive(self.spacing_m, "spacing_m")
         require_at_most(self.spacing_m, MAX_DISTANCE_M, "spacing_m")
         require_positive(self.bridge_factor, "bridge_factor")
         require_choice(self.layout, LAYOUTS, "layout")
+        if self.turn_radius_m is not None:
+            require_positive(self.turn_radius_m, "turn_radius_m")
         if self.angle_deg is not None:
             require_finite(self.angle_deg, "angle_deg")
         require_finite(self.grid_north_deg, "grid_north_deg")
@@ -176,6 +184,11 @@ class SweepPlan:
     planned_coverage_pct
         The coverage the chart-aware layout expects of itself, percent
         (measured on its own legs), or ``None``.
+    narrow_m2
+        The water to search that lies beyond the footprint of everywhere the
+        vehicle can turn back (up channels too narrow for a U-turn of its
+        turning radius: :attr:`SweepParams.turn_radius_m`), square metres:
+        the route searches it only where it passes through.
     """
 
     lanes: tuple[Lane, ...]
@@ -190,6 +203,7 @@ class SweepPlan:
     cells: int = 0
     tour_estimate_m: float | None = None
     planned_coverage_pct: float | None = None
+    narrow_m2: float = 0.0
 
     @classmethod
     def laid(

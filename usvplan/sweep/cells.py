@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from usvplan.geometry import XY, Points, length
+from usvplan.geometry import XY, Mask, Points, length
 from usvplan.grid.line import segment_cells
 from usvplan.grid.paths import PathFinder
 from usvplan.grid.spec import GridSpec
@@ -137,29 +137,43 @@ class Cell:
         return out
 
 
-def stretches(world: GridWorld, frame: Frame, finder: PathFinder, spacing_m: float) -> list[list[Stretch]]:
-    """Every lane line's stretches of navigable water inside the area, small obstacles bridged by detours."""
+def stretches(
+    world: GridWorld, frame: Frame, finder: PathFinder, spacing_m: float, turnable: Mask | None = None
+) -> list[list[Stretch]]:
+    """Every lane line's stretches of navigable water inside the area, small obstacles bridged by detours.
+
+    With ``turnable`` (where the vehicle can turn back:
+    :func:`usvplan.grid.dilate.turnable`), each run ends where its end
+    cells are turnable: a run is cut back from a narrow end, and left out
+    where it has no turnable cell, but goes on straight through a narrow
+    passage between its ends.
+    """
     out: list[list[Stretch]] = []
     axis_aligned = abs(((frame.base_bearing + 45.0) % 90.0) - 45.0) < 1e-9
     # Flat, so that a line's cells are one gather each (the grid is far bigger than the caches).
     ok = world.navigable_in_area.ravel()
     nav = world.navigable.ravel()
+    turn = turnable.ravel() if turnable is not None else None
     for line_no, off in enumerate(frame.offsets, start=1):
         s = frame.s_min + off
         if axis_aligned:
             s = off_grid_line(s, frame.n[0], frame.n[1], world.spec)
-        runs = _runs(world.spec, ok, nav, frame, s)
+        runs = _runs(world.spec, ok, nav, frame, s, turn)
         out.append(_bridged(runs, line_no, s, frame, finder, spacing_m))
     return out
 
 
-def _runs(spec: GridSpec, ok_flat: FlatMask, nav_flat: FlatMask, frame: Frame, s: float) -> list[tuple[float, float]]:
+def _runs(
+    spec: GridSpec, ok_flat: FlatMask, nav_flat: FlatMask, frame: Frame, s: float, turn_flat: FlatMask | None = None
+) -> list[tuple[float, float]]:
     """``(t0, t1)`` of the line's runs of navigable water in the area.
 
     Over the cells the line touches (its supercover, corners included), so
     that a run sailed straight never clips a cell that is not navigable; the
     ends lie a hair inside the run's end cells. ``ok_flat`` is the navigable
-    water in the area, ``nav_flat`` all navigable water, both flattened.
+    water in the area, ``nav_flat`` all navigable water, ``turn_flat``
+    (optional) where the vehicle can turn back: each run is cut back to its
+    first and last such cells. All flattened.
     """
     a, b = frame.point(s, frame.t_lo), frame.point(s, frame.t_hi)
     sc = segment_cells(spec, a, b)
@@ -174,10 +188,27 @@ def _runs(spec: GridSpec, ok_flat: FlatMask, nav_flat: FlatMask, frame: Frame, s
     # A run starts at an ok cell not joined to the one before, and ends at one the next is not joined to.
     starts = np.flatnonzero(ok & ~joined)
     ends = np.flatnonzero(ok & ~np.concatenate([joined[1:], [False]]))
+    if turn_flat is not None:
+        starts, ends = _turnable_ends(starts, ends, _flat_at(spec, turn_flat, sc.rows, sc.cols))
     t0 = frame.t_lo + sc.t0[starts] * span + eps
     t1 = frame.t_lo + sc.t1[ends] * span - eps
     keep = t1 - t0 >= spec.resolution
     return [(float(a), float(b)) for a, b in zip(t0[keep], t1[keep])]
+
+
+def _turnable_ends(
+    starts: npt.NDArray[np.int64], ends: npt.NDArray[np.int64], turn: FlatMask
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+    """Each run ``starts[k]..ends[k]`` (indices along the line) cut back to its first and last ``turn`` cells; runs with none left out."""
+    where = np.flatnonzero(turn)
+    # The first turnable index at or after each start, and the last at or before each end.
+    first = np.searchsorted(where, starts, side="left")
+    last = np.searchsorted(where, ends, side="right") - 1
+    has = (first < len(where)) & (last >= 0)
+    first_at = where[np.minimum(first, len(where) - 1)] if len(where) else starts
+    last_at = where[np.maximum(last, 0)] if len(where) else ends
+    keep = has & (first_at <= ends) & (last_at >= starts) & (first_at <= last_at)
+    return first_at[keep], last_at[keep]
 
 
 def _flat_at(spec: GridSpec, flat: FlatMask, rows: npt.NDArray[np.int64], cols: npt.NDArray[np.int64]) -> FlatMask:

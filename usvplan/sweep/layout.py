@@ -16,6 +16,11 @@ water into boustrophedon cells first and ordering the cells
 against this and gives longer routes: a cell's corners fix where it can be
 left, where the stretch tour chooses freely (``docs/benchmarks.md``).
 
+Lanes end, and gap-filling points lie, only where a U-turn of the
+vehicle's turning radius fits in the navigable water
+(:func:`usvplan.grid.dilate.turnable`; ``SweepParams.turn_radius_m``), so
+that a vehicle that cannot pivot is never sent where it cannot turn back.
+
 Every way between stretches (turn, transit) is the shortest through the
 navigable water, simplified without crossing a cell the vehicle may not
 enter. Whatever the chart does not show is left to the vehicle's sensor and
@@ -41,7 +46,7 @@ from usvplan.errors import PlanningError
 from usvplan.fill import gap_targets
 from usvplan.forked import side_by_side
 from usvplan.geometry import XY, Mask, Points, length
-from usvplan.grid.dilate import near_within
+from usvplan.grid.dilate import near_within, turnable
 from usvplan.grid.follow import FollowGrid
 from usvplan.grid.paths import PathFinder, geodesic_distances
 from usvplan.order import TourProblem, best_tour
@@ -118,9 +123,12 @@ def cell_layout(
     radius = footprint_radius_m if footprint_radius_m is not None else params.spacing_m / 2.0
     # The water the route is to search: within its footprint of the navigable water.
     target = near_within(world.navigable, world.searchable, radius, world.spec.resolution) if gaps else world.searchable
+    # Where the vehicle can turn back: lanes end, and gap points lie, only there.
+    turn = turnable(world.navigable, params.turn_radius_m, world.spec.resolution) if params.turn_radius_m is not None else None
+    reach = _Reach(target, turn)
     tasks = [
-        functools.partial(_lay, world, frame, lines, finder, start, radius, target, params.spacing_m, tour, gaps)
-        for frame, lines in _directions(area, world, params, finder)
+        functools.partial(_lay, world, frame, lines, finder, start, radius, reach, params.spacing_m, tour, gaps)
+        for frame, lines in _directions(area, world, params, finder, turn)
     ]
     if not tasks:
         raise PlanningError("no lane of the pattern has navigable water inside the search area")
@@ -148,7 +156,16 @@ def cell_layout(
         cells=cells,
         tour_estimate_m=best.estimate,
         planned_coverage_pct=best.coverage_pct,
+        narrow_m2=_narrow_m2(world, reach, radius),
     )
+
+
+def _narrow_m2(world: GridWorld, reach: _Reach, radius: float) -> float:
+    """The water to search beyond the footprint of every cell where the vehicle can turn back, square metres."""
+    if reach.turn is None:
+        return 0.0
+    far = reach.target & ~near_within(reach.turn, reach.target, radius, world.spec.resolution)
+    return float(np.count_nonzero(far)) * world.spec.cell_area_m2
 
 
 @dataclass(frozen=True, eq=False)
@@ -166,6 +183,14 @@ class _Laid:
         return float(sum(length(p.points) for p in self.parts))
 
 
+@dataclass(frozen=True, eq=False)
+class _Reach:
+    """The water the route is to search, and where the vehicle can turn back (``None``: anywhere it may be)."""
+
+    target: Mask
+    turn: Mask | None
+
+
 def _lay(
     world: GridWorld,
     frame: Frame,
@@ -173,21 +198,25 @@ def _lay(
     finder: PathFinder,
     start: XY | None,
     radius: float,
-    target: Mask,
+    reach: _Reach,
     spacing_m: float,
     tour: TourUnit,
     gaps: bool,
 ) -> _Laid:
     """The stretches (or cells) of one direction toured with the gaps they leave (:func:`_toured`)."""
     pieces = _stretch_pieces(lines, frame) if tour == "stretches" else _cell_pieces(decompose(lines, frame, finder, spacing_m), frame)
-    parts, estimate, coverage_pct = _toured(world, pieces, finder, start, radius, target if gaps else None)
+    parts, estimate, coverage_pct = _toured(world, pieces, finder, start, radius, reach.target if gaps else None, reach.turn)
     return _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate, coverage_pct=coverage_pct)
 
 
 def _toured(
-    world: GridWorld, pieces: list[_Piece], finder: PathFinder, start: XY | None, radius: float, target: Mask | None
+    world: GridWorld, pieces: list[_Piece], finder: PathFinder, start: XY | None, radius: float, target: Mask | None,
+    turn: Mask | None = None,
 ) -> tuple[list[Part], float | None, float | None]:
     """The pieces toured, then, towards ``target`` (``None``: no gap visits), the gaps they leave visited.
+
+    Gap points lie where the vehicle can turn back (``turn``; ``None``:
+    anywhere in the navigable water).
 
     The tour is solved again with each round of gap points: rounds are
     added while patches are missed, :data:`GAP_ROUNDS` of them, and more up
@@ -213,7 +242,7 @@ def _toured(
         cov = meter.add(np.vstack([p.points for p in parts]))
         if k >= GAP_ROUNDS and cov.percent >= GAP_AIM_PCT:
             break
-        extra = _gap_pieces(world, cov, meter, parts, start)
+        extra = _gap_pieces(world, cov, meter, parts, start, turn)
         if not extra:
             break
         pieces = pieces + extra
@@ -244,7 +273,7 @@ ONE_DIRECTION_CELLS = 10_000_000
 
 
 def _directions(
-    area: BaseGeometry, world: GridWorld, params: SweepParams, finder: PathFinder
+    area: BaseGeometry, world: GridWorld, params: SweepParams, finder: PathFinder, turn: Mask | None = None
 ) -> list[tuple[Frame, list[list[Stretch]]]]:
     """The lane directions to lay: ``--angle``'s, or the best few of many by a cheap estimate.
 
@@ -262,7 +291,7 @@ def _directions(
     ranked: list[tuple[float, int, Frame, list[list[Stretch]]]] = []
     for cand in candidates:
         frame = frame_for(area, cand)
-        lines = stretches(world, frame, finder, params.spacing_m)
+        lines = stretches(world, frame, finder, params.spacing_m, turn)
         if any(lines):
             ranked.append((lay_estimate(lines, params.spacing_m), len(ranked), frame, lines))
     if not ranked:
@@ -383,7 +412,9 @@ def _legs(parts: list[Part], frame: Frame, spacing_m: float) -> tuple[list[Lane]
     return lanes, legs, blocks
 
 
-def _gap_pieces(world: GridWorld, cov: Coverage, meter: CoverageMeter, parts: list[Part], start: XY | None) -> list[_Piece]:
+def _gap_pieces(
+    world: GridWorld, cov: Coverage, meter: CoverageMeter, parts: list[Part], start: XY | None, turn: Mask | None = None
+) -> list[_Piece]:
     """Points to visit in the missed patches the legs leave (each a piece of the tour, sailed to and on from).
 
     The legs' footprint is measured on the grid (:class:`usvplan.coverage.CoverageMeter`)
@@ -395,7 +426,8 @@ def _gap_pieces(world: GridWorld, cov: Coverage, meter: CoverageMeter, parts: li
     if not cov.missed_count:
         return []
     first = start if start is not None else (float(parts[0].points[0, 0]), float(parts[0].points[0, 1]))
-    targets = gap_targets(world, world.navigable, cov.patches, meter.radius_m, meter.min_missed_m2, first)
+    reach = world.navigable if turn is None else world.navigable & turn
+    targets = gap_targets(world, reach, cov.patches, meter.radius_m, meter.min_missed_m2, first)
     return [_Piece(entries=(p,), ways=((("gap", None, np.array([p], dtype=np.float64)),),)) for p in targets]
 
 
