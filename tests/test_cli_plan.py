@@ -373,3 +373,23 @@ def test_overwrite_replaces_existing_outputs(base: Path, tmp_path: Path, capsys)
     assert run(*BASE, "--out", out, "--overwrite") == 0
     assert sorted(p.name for p in out.iterdir()) == OUTPUTS
     assert (out / "route.gpx").read_bytes() == (base / "route.gpx").read_bytes()
+
+
+def test_a_vehicle_that_turns_on_the_spot_is_laid_without_room_to_turn(tmp_path: Path) -> None:
+    # The bay's default layout, and the same for a vehicle with twin thrusters.
+    runs = {}
+    for name, extra in (("radius", []), ("pivot", ["--turns-on-the-spot"])):
+        out = tmp_path / name
+        assert run(AREA, "--chart", CHART, "--spacing", "283", *extra, "--out", out, "--formats", "report", "-q") == 0
+        runs[name] = json.loads((out / "report.json").read_text())
+    radius, pivot = runs["radius"], runs["pivot"]
+    assert radius["parameters"]["turns_on_the_spot"] is False and pivot["parameters"]["turns_on_the_spot"] is True
+    # The bay's water all lies within the footprint of water wide enough to turn in; the lanes differ all the same.
+    assert radius["cells"]["too_narrow_to_turn_m2"] == 0.0 == pivot["cells"]["too_narrow_to_turn_m2"]
+    assert radius["path"]["length_m"] != pivot["path"]["length_m"]
+    # The tight stretches are sailed and measured either way; none comes nearer land than the safety distance here.
+    for rep in (radius, pivot):
+        sailed = rep["turning"]["sailed_at_radius"]
+        assert sailed["stretches"] >= 1 and sailed["stretches_within_safety"] == 0
+        assert sailed["min_clearance_m"] >= rep["parameters"]["safety_m"]
+    assert radius["turning"]["sailed_at_radius"]["stretches"] <= pivot["turning"]["sailed_at_radius"]["stretches"]

@@ -210,9 +210,12 @@ def test_lanes_end_and_gap_points_lie_where_the_vehicle_can_turn_back(tiny_world
         for p in (lane.start, lane.end):
             assert turn[world.spec.rowcol(np.array([p[0]]), np.array([p[1]]))].all()
     assert _ends_in_the_creek(plan) == []
+    # The creek beyond the footprint (S/2 = 50 m) of its mouth is reported, about 250 m of its 34 m.
+    assert 0.5 * 250.0 * 34.0 < plan.narrow_m2 < 1.5 * 250.0 * 34.0
     # A vehicle that turns on the spot is sent up the creek (and its lane there turns back at its end).
     pivot = cell_layout(AREA, world, PARAMS)
     assert max(p[0] for p in _ends_in_the_creek(pivot)) > 850.0
+    assert pivot.narrow_m2 == 0.0
 
 
 def test_a_patch_is_searched_as_far_as_the_footprint_reaches(tiny_world) -> None:  # type: ignore[no-untyped-def]
