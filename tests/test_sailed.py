@@ -92,8 +92,8 @@ def test_positions_along_the_waypoints_follow_their_points() -> None:
     s = along_waypoints(route, waypoints, np.array([1, 3, 4]))
     chords = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(waypoints, axis=0).T))])
     assert s.tolist() == pytest.approx([chords[1], chords[2], chords[3]])
-    with pytest.raises(ValueError):
-        along_waypoints(route, np.array([[0.0, 0.0], [150.0, 0.0]]), np.array([1]))
+    # Waypoints not made from the route's points: where the point projects onto them.
+    assert along_waypoints(route, np.array([[0.0, 10.0], [150.0, 10.0]]), np.array([1])).tolist() == pytest.approx([100.0])
 
 
 def test_each_tracks_clearance_is_its_distance_to_the_obstacles() -> None:

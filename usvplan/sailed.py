@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+import shapely
 
 from usvplan.geometry import XY, Points
 from usvplan.params import require_positive
@@ -156,21 +157,33 @@ def sail_tight_stretches(route: Points, params: FollowParams, tight_s: npt.NDArr
 
 
 def along_waypoints(route: Points, waypoints: Points, indices: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
-    """Where points ``indices`` of ``route`` lie along ``waypoints``, a subsequence of its points, metres.
+    """Where points ``indices`` of ``route`` lie along ``waypoints``, metres.
 
-    Between two waypoints, a route point is placed in proportion to its
-    distance along the route (the waypoints' chords are within a fraction of
-    a cell of it).
+    Waypoints made from the route's own points (the plan's, simplified) place
+    a route point between two of them in proportion to its distance along
+    the route (their chords are within a fraction of a cell of it); other
+    waypoints, where the point projects onto them.
     """
+    wp = np.asarray(waypoints, dtype=np.float64)
+    if len(wp) < 2:
+        return np.zeros(len(indices))
+    kept = _subsequence(route, wp)
+    if kept is None:
+        return np.asarray(shapely.line_locate_point(shapely.LineString(wp), shapely.points(route[indices])), dtype=np.float64)
+    return np.interp(_along(route)[indices], _along(route)[kept], _along(wp))
+
+
+def _subsequence(route: Points, waypoints: Points) -> list[int] | None:
+    """The indices of ``waypoints`` among ``route``'s points, in order, or ``None`` where they are not a subsequence of them."""
     kept = []
     i = 0
-    for v in np.asarray(waypoints, dtype=np.float64):
+    for v in waypoints:
         while i < len(route) and not (route[i, 0] == v[0] and route[i, 1] == v[1]):
             i += 1
         if i == len(route):
-            raise ValueError("the waypoints are not a subsequence of the route's points")
+            return None
         kept.append(i)
-    return np.interp(_along(route)[indices], _along(route)[kept], _along(np.asarray(waypoints, dtype=np.float64)))
+    return kept
 
 
 def _along(pts: Points) -> npt.NDArray[np.float64]:
