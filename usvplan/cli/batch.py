@@ -37,6 +37,7 @@ from usvplan.cli.plan import (
     Speed,
     Sweep,
     TurnRate,
+    TurnsOnTheSpot,
     mission_params,
 )
 from usvplan.errors import InputError, ParameterError, UsvplanError
@@ -73,6 +74,7 @@ class _Common:
     turn_rate: float
     fill: bool
     seed: int
+    turns_on_the_spot: bool
 
 
 @app.command("batch")
@@ -87,6 +89,7 @@ def batch_command(
     planner: Planner = "improved",
     speed: Speed = 6.0,
     turn_rate: TurnRate = 10.0,
+    turns_on_the_spot: TurnsOnTheSpot = False,
     no_fill: NoFill = False,
     seed: Seed = 0,
     formats: Formats = None,
@@ -102,7 +105,7 @@ def batch_command(
     say = Messages(quiet=quiet, verbose=verbose)
     n_jobs = check_jobs(jobs)
     files = PlanFiles(folder=out, formats=parse_formats(formats, map_too=not no_map), exports=ExportOptions(), formats_given=formats is not None)
-    common = _Common(chart, world, spacing, angle, sweep, planner, speed, turn_rate, not no_fill, seed)
+    common = _Common(chart, world, spacing, angle, sweep, planner, speed, turn_rate, not no_fill, seed, turns_on_the_spot)
     # Checked once with the command's options, before any area: a bad option is the user's, not an area's.
     mission_params(**_params_kwargs(common, {}))
     outputs = OutputSet(overwrite=True, create_dirs=True)
@@ -182,7 +185,7 @@ def _params_kwargs(c: _Common, opts: dict[str, Any]) -> dict[str, Any]:
         spacing=opts.get("spacing", c.spacing), angle=opts.get("angle", c.angle), sweep=opts.get("sweep", c.sweep),
         sensor_range=opts.get("sensor_range", c.world.sensor_range), speed=opts.get("speed", c.speed),
         turn_rate=c.turn_rate, planner=opts.get("planner", c.planner), smooth=True, fill=c.fill, footprint="swath",
-        sweep_width=None, turn_radius=None, seed=c.seed,
+        sweep_width=None, turn_radius=None, seed=c.seed, turns_on_the_spot=c.turns_on_the_spot,
     )
 
 
