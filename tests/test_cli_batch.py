@@ -94,3 +94,19 @@ def test_a_missing_areas_file_is_one_line(tmp_path: Path, capsys: pytest.Capture
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "nope.gpkg: no such file" in err[0]
     assert not (tmp_path / "out").exists()
+
+
+def test_an_area_may_say_its_vehicle_turns_on_the_spot(tmp_path: Path) -> None:
+    areas = _areas(
+        tmp_path / "areas.geojson",
+        _feature(BOX, name="radius"),
+        _feature(BOX, name="pivot", turns_on_the_spot="yes"),
+        _feature(BOX, name="unclear", turns_on_the_spot="maybe"),
+    )
+    out = tmp_path / "out"
+    assert main(["batch", str(areas), "--out", str(out), "--spacing", "283", *OPTS]) == 2
+    rows = _summary(out)
+    assert [rows[n]["status"] for n in ("radius", "pivot", "unclear")] == ["planned", "planned", "failed"]
+    assert "'maybe' is not true or false" in rows["unclear"]["error"]
+    flags = {n: json.loads((out / n / "report.json").read_text())["parameters"]["turns_on_the_spot"] for n in ("radius", "pivot")}
+    assert flags == {"radius": False, "pivot": True}

@@ -56,7 +56,7 @@ from usvplan.io.plan_exports import ExportOptions, parse_formats
 from usvplan.io.plan_files import GpxOptions, PlanFiles, write_plan
 from usvplan.io.tasks import PlanOutcome, PlanTask, TaskFailed, run_each
 
-Areas = Annotated[Path, typer.Argument(metavar="AREAS", help="Areas file (any GDAL vector format): one plan per polygon feature; attributes name, spacing, angle, speed, sensor_range, safety, resolution, planner, sweep, start override the options for their area.", show_default=False)]
+Areas = Annotated[Path, typer.Argument(metavar="AREAS", help="Areas file (any GDAL vector format): one plan per polygon feature; attributes name, spacing, angle, speed, sensor_range, safety, resolution, planner, sweep, start, turns_on_the_spot (true or false) override the options for their area.", show_default=False)]
 BatchOut = Annotated[Path, typer.Option("--out", metavar="DIR", help="Folder of the areas' folders (DIR/NAME) and summary.csv.", rich_help_panel=o.OUTPUT)]
 
 
@@ -185,7 +185,7 @@ def _params_kwargs(c: _Common, opts: dict[str, Any]) -> dict[str, Any]:
         spacing=opts.get("spacing", c.spacing), angle=opts.get("angle", c.angle), sweep=opts.get("sweep", c.sweep),
         sensor_range=opts.get("sensor_range", c.world.sensor_range), speed=opts.get("speed", c.speed),
         turn_rate=c.turn_rate, planner=opts.get("planner", c.planner), smooth=True, fill=c.fill, footprint="swath",
-        sweep_width=None, turn_radius=None, seed=c.seed, turns_on_the_spot=c.turns_on_the_spot,
+        sweep_width=None, turn_radius=None, seed=c.seed, turns_on_the_spot=opts.get("turns_on_the_spot", c.turns_on_the_spot),
     )
 
 

@@ -15,16 +15,32 @@ import json
 import math
 import os
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from usvplan.errors import FileInputError, UsvplanError
 from usvplan.io.vector import AreaInput, area_of, read_areas
 
-#: Attribute columns read as per-area options, and their types.
-COLUMNS: dict[str, type] = {
+
+def flag(raw: Any) -> bool:
+    """A yes-or-no attribute: a boolean, 0 or 1, or true/false/yes/no (any case)."""
+    if isinstance(raw, (bool, np.bool_)):
+        return bool(raw)
+    if isinstance(raw, (int, float, np.integer, np.floating)) and float(raw) in (0.0, 1.0):
+        return bool(raw)
+    if isinstance(raw, str) and raw.strip().lower() in _FLAGS:
+        return _FLAGS[raw.strip().lower()]
+    raise ValueError(f"{raw!r} is not true or false")
+
+
+_FLAGS = {"true": True, "yes": True, "1": True, "false": False, "no": False, "0": False}
+
+#: Attribute columns read as per-area options, and how each is read.
+COLUMNS: dict[str, Callable[[Any], Any]] = {
     "spacing": float,
     "angle": float,
     "speed": float,
@@ -34,6 +50,7 @@ COLUMNS: dict[str, type] = {
     "planner": str,
     "sweep": str,
     "start": str,
+    "turns_on_the_spot": flag,
 }
 #: The summary's columns.
 SUMMARY_COLUMNS = ("name", "status", "folder", "length_km", "duration_h", "coverage_pct", "warnings", "error")
@@ -66,7 +83,7 @@ def _safe(name: str) -> str:
     return s[:64]
 
 
-def _value(raw: Any, kind: type) -> Any:
+def _value(raw: Any, kind: Callable[[Any], Any]) -> Any:
     if raw is None or (isinstance(raw, float) and math.isnan(raw)) or (isinstance(raw, str) and not raw.strip()):
         return None
     return kind(raw)
