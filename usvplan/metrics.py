@@ -94,12 +94,13 @@ def clearances(lines: Sequence[Points], obstacles: ObstacleSet, unknown: BaseGeo
         tiles = _tiles(parts, 2000.0)
         tree = shapely.STRtree(tiles)
         (ci, ti), dist = tree.query_nearest(list(chunks), return_distance=True, all_matches=False)
-        for k in range(len(lines)):
-            mine = np.flatnonzero(np.asarray(owner)[ci] == k)
-            if len(mine):
-                j = mine[int(np.argmin(dist[mine]))]
-                x, y = shapely.get_coordinates(shapely.shortest_line(chunks[int(ci[j])], tiles[int(ti[j])]))[0]
-                best[k] = (float(dist[j]), (float(x), float(y)))
+        line_of = np.asarray(owner, dtype=np.int64)[ci]
+        # Each line's nearest chunk: the first of its own after sorting by line, then distance.
+        order = np.lexsort((dist, line_of))
+        _, first = np.unique(line_of[order], return_index=True)
+        for j in order[first]:
+            x, y = shapely.get_coordinates(shapely.shortest_line(chunks[int(ci[j])], tiles[int(ti[j])]))[0]
+            best[int(line_of[j])] = (float(dist[j]), (float(x), float(y)))
     mask = obstacles.mask
     if mask is not None and mask.any():
         for k, (d, at) in enumerate(_mask_clearances([LineString(p) for p in lines], mask, spec)):
@@ -130,7 +131,8 @@ def _mask_clearances(lines: list[LineString], mask: Mask, spec: GridSpec) -> lis
     """Distance from each line to cells of ``mask`` taken as squares, metres."""
     res = spec.resolution
     each = [shapely.get_coordinates(shapely.segmentize(line, res / 2.0)) for line in lines]
-    owner = np.concatenate([np.full(len(p), k) for k, p in enumerate(each)]) if each else np.zeros(0, dtype=np.int64)
+    # The lines' points one after the other: line k's are pts[ends[k] - len(each[k]) : ends[k]].
+    ends = np.cumsum([len(p) for p in each]).tolist()
     pts = np.vstack(each) if each else np.zeros((0, 2))
     if not len(pts):
         return [(math.inf, None)] * len(lines)
@@ -145,12 +147,11 @@ def _mask_clearances(lines: list[LineString], mask: Mask, spec: GridSpec) -> lis
             break
     d = ndimage.distance_transform_edt(~crop, sampling=res)[r - r0, c - c0]
     out: list[tuple[float, tuple[float, float] | None]] = []
-    for k in range(len(lines)):
-        mine = np.flatnonzero(owner == k)
-        if not len(mine):
+    for a, b in zip([0] + ends[:-1], ends):
+        if a == b:
             out.append((math.inf, None))
             continue
-        j = mine[int(np.argmin(d[mine]))]
+        j = a + int(np.argmin(d[a:b]))
         # A square cell's edge is up to half a cell nearer than its centre.
         out.append((max(float(d[j]) - res / 2.0, 0.0), (float(pts[j, 0]), float(pts[j, 1]))))
     return out

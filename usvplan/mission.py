@@ -240,9 +240,13 @@ class SailedCheck:
         """The closest any track comes to a true obstacle (``inf`` with none)."""
         return min(self.clearances, key=lambda c: c.min_m, default=Clearance(math.inf, None))
 
+    def nearer(self, distance_m: float) -> list[tuple[Points, Clearance]]:
+        """The tracks that come nearer than ``distance_m`` to a true obstacle, each with its clearance."""
+        return [(track, c) for track, c in zip(self.sailed.tracks, self.clearances) if c.min_m < distance_m - 1e-6]
+
     def nearer_than(self, distance_m: float) -> int:
         """How many tracks come nearer than ``distance_m`` to a true obstacle."""
-        return sum(c.min_m < distance_m - 1e-6 for c in self.clearances)
+        return len(self.nearer(distance_m))
 
 
 @dataclass(frozen=True, eq=False)
@@ -307,6 +311,18 @@ class Mission:
     def spans(self) -> tuple[tuple[int, int], ...]:
         """``(first, last)`` indices of each bypass in :attr:`route`."""
         return self.final.route.spans
+
+    @property
+    def too_near_at_radius(self) -> list[tuple[Points, Clearance]]:
+        """The tight stretches a vehicle that cannot turn on the spot would sail nearer an obstacle than the safety distance.
+
+        Each track with its clearance (:attr:`sailed`); none for a vehicle
+        that turns on the spot, which does not sail them on a circle. What
+        the report warns of and the map marks.
+        """
+        if self.sailed is None or self.params.turns_on_the_spot:
+            return []
+        return self.sailed.nearer(self.world.safety_m)
 
     @property
     def metrics(self) -> PathMetrics:

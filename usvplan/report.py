@@ -428,14 +428,13 @@ def _turn_warnings(m: Mission) -> list[str]:
 
 def _sailed_warnings(m: Mission) -> list[str]:
     """Where a vehicle that turns no tighter than the radius would come nearer an obstacle than the safety distance."""
-    sc = m.sailed
-    # A vehicle that turns on the spot does not sail these places on a circle.
-    if sc is None or m.params.turns_on_the_spot or sc.clearance.min_m >= m.world.safety_m - 1e-6:
+    near = m.too_near_at_radius
+    if not near or m.sailed is None:
         return []
-    n = sc.nearer_than(m.world.safety_m)
-    return [f"sailed by a vehicle that turns no tighter than {m.turn_radius_m:.1f} m, {n} of the route's {len(sc.sailed.tracks)} "
+    nearest = min(c.min_m for _, c in near)
+    return [f"sailed by a vehicle that turns no tighter than {m.turn_radius_m:.1f} m, {len(near)} of the route's {len(m.sailed.sailed.tracks)} "
             f"tight stretch(es) come nearer an obstacle than the safety distance {m.world.safety_m:g} m "
-            f"(the nearest {sc.clearance.min_m:.1f} m, marked on the map): such a vehicle must turn on the spot there, or not go"]
+            f"(the nearest {nearest:.1f} m, marked on the map): such a vehicle must turn on the spot there, or not go"]
 
 
 def _coverage_warnings(m: Mission) -> list[str]:

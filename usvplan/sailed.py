@@ -170,7 +170,8 @@ def along_waypoints(route: Points, waypoints: Points, indices: npt.NDArray[np.in
     kept = _subsequence(route, wp)
     if kept is None:
         return np.asarray(shapely.line_locate_point(shapely.LineString(wp), shapely.points(route[indices])), dtype=np.float64)
-    return np.interp(_along(route)[indices], _along(route)[kept], _along(wp))
+    s = _along(route)
+    return np.interp(s[indices], s[kept], _along(wp))
 
 
 def _subsequence(route: Points, waypoints: Points) -> list[int] | None:

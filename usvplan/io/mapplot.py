@@ -546,12 +546,8 @@ class _Plan:
 
 
 def _too_near(m: Mission) -> list[tuple[npt.NDArray[np.float64], tuple[float, float]]]:
-    """The tight stretches' tracks (:mod:`usvplan.sailed`) that come nearer an obstacle than the safety distance, with where."""
-    sc = m.sailed
-    if sc is None or m.params.turns_on_the_spot:
-        return []
-    return [(track, c.at) for track, c in zip(sc.sailed.tracks, sc.clearances)
-            if c.at is not None and c.min_m < m.world.safety_m - 1e-6]
+    """The tracks of :attr:`usvplan.mission.Mission.too_near_at_radius`, each with where it comes nearest."""
+    return [(track, c.at) for track, c in m.too_near_at_radius if c.at is not None]
 
 
 def _small_patches(m: Mission, px_per_m: float) -> npt.NDArray[np.float64]:
