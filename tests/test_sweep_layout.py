@@ -235,3 +235,26 @@ def test_a_patch_is_searched_as_far_as_the_footprint_reaches(tiny_world) -> None
     points = gap_targets(world, reach, [patch], 50.0, 100.0, (0.0, 0.0))
     # The pool lies 220 m beyond the footprint; the creek's first 50 m are searched from the mouth.
     assert points and all(p[0] < 620.0 for p in points)
+
+
+def test_the_gap_rounds_aim_is_measured_on_the_water_gap_points_can_search(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    from usvplan.coverage import CoverageMeter
+    from usvplan.grid.dilate import near_within
+    from usvplan.sweep.layout import _percent_of
+
+    world = world_of(tiny_world, [CREEK_LAND])
+    res = world.spec.resolution
+    radius = S / 2.0
+    target = near_within(world.navigable, world.searchable, radius, res)
+    aim = near_within(turnable(world.navigable, TURN_R, res), target, radius, res)
+    # The creek beyond its mouth's footprint is water to search that no gap point can.
+    assert np.count_nonzero(target & ~aim) * world.spec.cell_area_m2 > 0.5 * 250.0 * 34.0
+    # One lane along the creek's line, stopping at its mouth, searches all the aim there but not the creek.
+    meter = CoverageMeter(world, 2.0 * radius, radius, "swath", target=target, sweep_width_m=2.0 * radius)
+    cov = meter.add(np.array([[0.0, 350.0], [600.0, 350.0]]))
+    searched = cov.covered
+    expected = 100.0 * np.count_nonzero(searched & aim) / np.count_nonzero(aim)
+    assert _percent_of(cov, aim) == pytest.approx(expected)
+    assert _percent_of(cov, None) == pytest.approx(cov.percent)
+    # Of the aim water the lane searches a larger share than of all the target: the creek counts in the latter only.
+    assert _percent_of(cov, aim) > cov.percent

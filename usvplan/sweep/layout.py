@@ -125,7 +125,7 @@ def cell_layout(
     target = near_within(world.navigable, world.searchable, radius, world.spec.resolution) if gaps else world.searchable
     # Where the vehicle can turn back: lanes end, and gap points lie, only there.
     turn = turnable(world.navigable, params.turn_radius_m, world.spec.resolution) if params.turn_radius_m is not None else None
-    reach = _Reach(target, turn)
+    reach = _Reach(target, turn, near_within(turn, target, radius, world.spec.resolution) if turn is not None else None)
     tasks = [
         functools.partial(_lay, world, frame, lines, finder, start, radius, reach, params.spacing_m, tour, gaps)
         for frame, lines in _directions(area, world, params, finder, turn)
@@ -156,16 +156,15 @@ def cell_layout(
         cells=cells,
         tour_estimate_m=best.estimate,
         planned_coverage_pct=best.coverage_pct,
-        narrow_m2=_narrow_m2(world, reach, radius),
+        narrow_m2=_narrow_m2(world, reach),
     )
 
 
-def _narrow_m2(world: GridWorld, reach: _Reach, radius: float) -> float:
+def _narrow_m2(world: GridWorld, reach: _Reach) -> float:
     """The water to search beyond the footprint of every cell where the vehicle can turn back, square metres."""
-    if reach.turn is None:
+    if reach.aim is None:
         return 0.0
-    far = reach.target & ~near_within(reach.turn, reach.target, radius, world.spec.resolution)
-    return float(np.count_nonzero(far)) * world.spec.cell_area_m2
+    return float(np.count_nonzero(reach.target & ~reach.aim)) * world.spec.cell_area_m2
 
 
 @dataclass(frozen=True, eq=False)
@@ -185,10 +184,16 @@ class _Laid:
 
 @dataclass(frozen=True, eq=False)
 class _Reach:
-    """The water the route is to search, and where the vehicle can turn back (``None``: anywhere it may be)."""
+    """The water the route is to search, and where the vehicle can turn back (``None``: anywhere it may be).
+
+    ``aim`` is the part of ``target`` within the footprint of where it can
+    turn back (``None``: all of it): the gap rounds' aim is measured on it,
+    since no gap point can search the rest.
+    """
 
     target: Mask
     turn: Mask | None
+    aim: Mask | None = None
 
 
 def _lay(
@@ -205,13 +210,13 @@ def _lay(
 ) -> _Laid:
     """The stretches (or cells) of one direction toured with the gaps they leave (:func:`_toured`)."""
     pieces = _stretch_pieces(lines, frame) if tour == "stretches" else _cell_pieces(decompose(lines, frame, finder, spacing_m), frame)
-    parts, estimate, coverage_pct = _toured(world, pieces, finder, start, radius, reach.target if gaps else None, reach.turn)
+    parts, estimate, coverage_pct = _toured(world, pieces, finder, start, radius, reach.target if gaps else None, reach.turn, reach.aim)
     return _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate, coverage_pct=coverage_pct)
 
 
 def _toured(
     world: GridWorld, pieces: list[_Piece], finder: PathFinder, start: XY | None, radius: float, target: Mask | None,
-    turn: Mask | None = None,
+    turn: Mask | None = None, aim: Mask | None = None,
 ) -> tuple[list[Part], float | None, float | None]:
     """The pieces toured, then, towards ``target`` (``None``: no gap visits), the gaps they leave visited.
 
@@ -221,7 +226,8 @@ def _toured(
     The tour is solved again with each round of gap points: rounds are
     added while patches are missed, :data:`GAP_ROUNDS` of them, and more up
     to :data:`MAX_GAP_ROUNDS` while the route searches less than
-    :data:`GAP_AIM_PCT` of the target.
+    :data:`GAP_AIM_PCT` of ``aim`` (``None``: the target), the water gap
+    points can search.
 
     Returns
     -------
@@ -240,7 +246,7 @@ def _toured(
         least = None if k < GAP_ROUNDS else radius**2 * LATE_PATCH_RADII2
         meter = CoverageMeter(world, 2.0 * radius, radius, "swath", min_missed_m2=least, target=target, sweep_width_m=2.0 * radius)
         cov = meter.add(np.vstack([p.points for p in parts]))
-        if k >= GAP_ROUNDS and cov.percent >= GAP_AIM_PCT:
+        if k >= GAP_ROUNDS and _percent_of(cov, aim) >= GAP_AIM_PCT:
             break
         extra = _gap_pieces(world, cov, meter, parts, start, turn)
         if not extra:
@@ -253,11 +259,22 @@ def _toured(
     return parts, estimate, cov.percent
 
 
+def _percent_of(cov: Coverage, aim: Mask | None) -> float:
+    """The share of ``aim`` (``None``: the coverage's own target) searched, percent."""
+    if aim is None:
+        return cov.percent
+    total = np.count_nonzero(aim)
+    return 100.0 * np.count_nonzero(cov.covered & aim) / total if total else 100.0
+
+
 #: Rounds of gap visits: the tour through the first points can leave patches of its own.
 GAP_ROUNDS = 2
 #: More rounds, up to this many, while the laid route searches less than :data:`GAP_AIM_PCT`...
-MAX_GAP_ROUNDS = 3
-#: ...of the water: the sailed route loses up to about 0.6 of a point to turning on arcs at coarse
+#: (four: the skerry's sailed route searched 98.87 % with three and 99.03 % with four, 1.1 % longer;
+#: no other test world reaches the fourth)
+MAX_GAP_ROUNDS = 4
+#: ...of the water gap points can search (within the footprint of where the vehicle can turn back:
+#: water beyond it would keep the rounds going for nothing): the sailed route loses up to about 0.6 of a point to turning on arcs at coarse
 #: cells (and to slivers between lanes where S is a hair over the sweep width), and is to keep 99 %.
 GAP_AIM_PCT = 99.7
 #: Those later rounds visit patches down to this many squared footprint radii (the first ones: 1/4,
