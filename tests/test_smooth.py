@@ -211,6 +211,24 @@ def test_without_room_to_turn_at_the_point_the_u_turn_is_made_short_of_it(tiny_w
     assert ((v[0] - reach) / 7.5) == pytest.approx(round((v[0] - reach) / 7.5), abs=1e-6)
 
 
+def test_without_room_to_turn_at_the_point_the_u_turn_is_made_beyond_it_where_there_is(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    # A channel 24 m wide opens at x = 280 into open water; the route turns back 10 m past its mouth,
+    # where a half circle of 15 m would reach back into the channel and short of it none fits.
+    walls = [box(0, 60, 280, 88.5), box(0, 112.5, 280, 140)]
+    w = tiny_world(area=box(0, 0, 400, 400), obstacles=walls, safety=0.0, margin=20.0)
+    grid = FollowGrid(w.spec, w.free)
+    v, q = (290.5, 100.5), (20.5, 101.5)
+    out, _, stats = smooth_spans(np.array([[20.5, 100.5], v, q]), [], grid, radius_m=15.0, every_corner=True)
+    assert stats.sharp == 0 and stats.turned_back == 0 and stats.tight == 0
+    assert all(grid.clear(tuple(p), tuple(n)) for p, n in zip(out[:-1], out[1:]))
+    assert _turn_radii(out).min() >= 15.0 - 0.5
+    # The turn is made in the open water past the point, by whole half radii and at most two radii.
+    reach = out[:, 0].max()
+    assert v[0] < reach <= v[0] + 2 * 15.0 + 1e-6
+    assert ((reach - v[0]) / 7.5) == pytest.approx(round((reach - v[0]) / 7.5), abs=1e-6)
+    assert np.all(out[out[:, 0] < 280.0, 1] > 88.5) and np.all(out[out[:, 0] < 280.0, 1] < 112.5)
+
+
 def test_a_turn_back_with_no_room_for_any_u_turn_is_counted_and_reported(tiny_world) -> None:  # type: ignore[no-untyped-def]
     # A creek 16 m wide and 200 m long: no half circle of 15 m fits anywhere in it.
     walls = [box(100, 60, 400, 92.5), box(100, 108.5, 400, 140), box(305, 60, 400, 140)]

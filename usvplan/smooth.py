@@ -41,8 +41,9 @@ MIN_TURN_DEG = 3.0
 FILLET_DEG = 60.0
 #: ...and those turning this much or more, a U-turn where it does not.
 REVERSAL_DEG = 150.0
-#: How far short of where the route turns back its U-turn may be, in turning radii, nearest first.
-REVERSAL_BACK_RADII = (0.0, 0.5, 1.0, 2.0, 3.0)
+#: How far short of where the route turns back its U-turn may be, in turning radii: at the point, then past
+#: it (negative: where the point lies just inside wider water, as far as the vehicle goes on), then short of it.
+REVERSAL_BACK_RADII = (0.0, -0.5, -1.0, -2.0, 0.5, 1.0, 2.0, 3.0)
 #: A U-turn comes back onto its way out this many turning radii past the turn (at most half the way).
 REJOIN_RADII = 5.0
 #: Two corners on a leg shorter than the shortest leg (see :func:`merge_short_legs`) are joined only by
@@ -265,9 +266,11 @@ def _reversal(prev: XY, v: XY, q: XY, u: XY, grid: FollowGrid, radius_m: float) 
     :data:`REJOIN_RADII` radii on, by a curve: a leg turned off its line by
     the turn would sweep a wedge beside it less, all its length. Where no
     such turn is clear (the point is at the edge of the water, with the
-    coast beside it), it is tried again short of ``v``, up to
-    :data:`REVERSAL_BACK_RADII` radii back along the way in: the vehicle
-    turns where the water lets it. Of the vehicle's own radius, as :func:`_fillet`.
+    coast beside it), it is tried again past ``v`` (a point just inside
+    wider water, a narrow way in behind it: the vehicle sails on into the
+    wider water and turns there, searching more, not less), then short of
+    it, as :data:`REVERSAL_BACK_RADII` gives: the vehicle turns where the
+    water lets it. Of the vehicle's own radius, as :func:`_fillet`.
     """
     r = radius_m
     l2 = math.dist(v, q)
@@ -275,7 +278,7 @@ def _reversal(prev: XY, v: XY, q: XY, u: XY, grid: FollowGrid, radius_m: float) 
     for back in REVERSAL_BACK_RADII:
         d = back * r
         if math.dist(prev, v) <= r + d:
-            return None
+            continue
         apex = (v[0] - d * u[0], v[1] - d * u[1])
         t = min(0.5 * l2, d + REJOIN_RADII * r)
         for arc in _half_circles(prev, apex, u, r):
