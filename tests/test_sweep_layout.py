@@ -258,3 +258,17 @@ def test_the_gap_rounds_aim_is_measured_on_the_water_gap_points_can_search(tiny_
     assert _percent_of(cov, None) == pytest.approx(cov.percent)
     # Of the aim water the lane searches a larger share than of all the target: the creek counts in the latter only.
     assert _percent_of(cov, aim) > cov.percent
+
+
+def test_water_everywhere_narrower_than_a_u_turn_fails_saying_so(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    from usvplan.errors import PlanningError
+
+    # A channel 30 m wide across the area: 20 m of navigable water at safety 5 m, where no U-turn of 15 m fits.
+    banks = [box(-200.0, 315.0, 1200.0, 800.0), box(-200.0, -200.0, 1200.0, 285.0)]
+    world = world_of(tiny_world, banks)
+    assert world.navigable.any() and not turnable(world.navigable, TURN_R, world.spec.resolution).any()
+    along = dataclasses.replace(PARAMS, angle_deg=0.0)
+    with pytest.raises(PlanningError, match=r"radius of 15\.0 m can turn back: .* narrower than its U-turn .*--turns-on-the-spot"):
+        cell_layout(AREA, world, dataclasses.replace(along, turn_radius_m=TURN_R))
+    # A vehicle that turns on the spot is laid along the channel.
+    assert cell_layout(AREA, world, along).lanes

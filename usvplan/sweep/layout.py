@@ -131,7 +131,7 @@ def cell_layout(
         for frame, lines in _directions(area, world, params, finder, turn)
     ]
     if not tasks:
-        raise PlanningError("no lane of the pattern has navigable water inside the search area")
+        raise PlanningError(_no_lanes(area, world, params, finder, turn))
     # The directions are independent and each takes seconds: laid at once where there are cores for
     # it, sharing the coarse grid built once here (in a child it would be built again).
     _ = finder.coarse
@@ -158,6 +158,17 @@ def cell_layout(
         planned_coverage_pct=best.coverage_pct,
         narrow_m2=_narrow_m2(world, reach),
     )
+
+
+def _no_lanes(area: BaseGeometry, world: GridWorld, params: SweepParams, finder: PathFinder, turn: Mask | None) -> str:
+    """Why no lane is laid: no navigable water on the lanes, or none where the vehicle can turn back."""
+    if turn is not None and params.turn_radius_m is not None and _directions(area, world, params, finder, None):
+        return (
+            f"no lane can end where a vehicle turning on a radius of {params.turn_radius_m:.1f} m can turn back: "
+            "the navigable water in the search area is everywhere narrower than its U-turn "
+            "(--turns-on-the-spot for a vehicle that can pivot, or a smaller --turn-radius)"
+        )
+    return "no lane of the pattern has navigable water inside the search area"
 
 
 def _narrow_m2(world: GridWorld, reach: _Reach) -> float:
