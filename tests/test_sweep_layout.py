@@ -10,11 +10,12 @@ import pytest
 import shapely
 from shapely.geometry import LineString, box
 
-from usvplan.coverage import MissedPatch
+from usvplan.coverage import CoverageMeter, MissedPatch
+from usvplan.errors import PlanningError
 from usvplan.fill import gap_targets
 from usvplan.forked import fork_available
 from usvplan.geometry import length
-from usvplan.grid.dilate import turnable
+from usvplan.grid.dilate import near_within, turnable
 from usvplan.grid.follow import FollowGrid
 from usvplan.grid.paths import PathFinder
 from usvplan.io.inputs import LoadedWorld
@@ -23,6 +24,7 @@ from usvplan.pipeline import plan_mission
 from usvplan.sweep import SweepParams, cell_layout
 from usvplan.sweep.cells import decompose, stretches
 from usvplan.sweep.frame import frame_for
+from usvplan.sweep.layout import _percent_of
 
 from .conftest import single_threaded
 
@@ -238,10 +240,6 @@ def test_a_patch_is_searched_as_far_as_the_footprint_reaches(tiny_world) -> None
 
 
 def test_the_gap_rounds_aim_is_measured_on_the_water_gap_points_can_search(tiny_world) -> None:  # type: ignore[no-untyped-def]
-    from usvplan.coverage import CoverageMeter
-    from usvplan.grid.dilate import near_within
-    from usvplan.sweep.layout import _percent_of
-
     world = world_of(tiny_world, [CREEK_LAND])
     res = world.spec.resolution
     radius = S / 2.0
@@ -249,10 +247,11 @@ def test_the_gap_rounds_aim_is_measured_on_the_water_gap_points_can_search(tiny_
     aim = near_within(turnable(world.navigable, TURN_R, res), target, radius, res)
     # The creek beyond its mouth's footprint is water to search that no gap point can.
     assert np.count_nonzero(target & ~aim) * world.spec.cell_area_m2 > 0.5 * 250.0 * 34.0
-    # One lane along the creek's line, stopping at its mouth, searches all the aim there but not the creek.
+    # One lane along the creek's line, stopping at its mouth, leaves most of the creek beyond the footprint unsearched.
     meter = CoverageMeter(world, 2.0 * radius, radius, "swath", target=target, sweep_width_m=2.0 * radius)
     cov = meter.add(np.array([[0.0, 350.0], [600.0, 350.0]]))
     searched = cov.covered
+    assert np.count_nonzero(searched & target & ~aim) < 0.5 * np.count_nonzero(target & ~aim)
     expected = 100.0 * np.count_nonzero(searched & aim) / np.count_nonzero(aim)
     assert _percent_of(cov, aim) == pytest.approx(expected)
     assert _percent_of(cov, None) == pytest.approx(cov.percent)
@@ -261,8 +260,6 @@ def test_the_gap_rounds_aim_is_measured_on_the_water_gap_points_can_search(tiny_
 
 
 def test_water_everywhere_narrower_than_a_u_turn_fails_saying_so(tiny_world) -> None:  # type: ignore[no-untyped-def]
-    from usvplan.errors import PlanningError
-
     # A channel 30 m wide across the area: 20 m of navigable water at safety 5 m, where no U-turn of 15 m fits.
     banks = [box(-200.0, 315.0, 1200.0, 800.0), box(-200.0, -200.0, 1200.0, 285.0)]
     world = world_of(tiny_world, banks)

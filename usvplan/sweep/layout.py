@@ -285,8 +285,9 @@ GAP_ROUNDS = 2
 #: no other test world reaches the fourth)
 MAX_GAP_ROUNDS = 4
 #: ...of the water gap points can search (within the footprint of where the vehicle can turn back:
-#: water beyond it would keep the rounds going for nothing): the sailed route loses up to about 0.6 of a point to turning on arcs at coarse
-#: cells (and to slivers between lanes where S is a hair over the sweep width), and is to keep 99 %.
+#: water beyond it would keep the rounds going for nothing): the sailed route loses up to about 0.6
+#: of a point to turning on arcs at coarse cells (and to slivers between lanes where S is a hair over
+#: the sweep width), and is to keep 99 %.
 GAP_AIM_PCT = 99.7
 #: Those later rounds visit patches down to this many squared footprint radii (the first ones: 1/4,
 #: the coverage meter's default): by then the large patches are visited.
