@@ -7,6 +7,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+import shapely
 from shapely.geometry import box
 
 from usvplan.grid.follow import FollowGrid
@@ -227,6 +228,19 @@ def test_without_room_to_turn_at_the_point_the_u_turn_is_made_beyond_it_where_th
     assert v[0] < reach <= v[0] + 2 * 15.0 + 1e-6
     assert ((reach - v[0]) / 7.5) == pytest.approx(round((reach - v[0]) / 7.5), abs=1e-6)
     assert np.all(out[out[:, 0] < 280.0, 1] > 88.5) and np.all(out[out[:, 0] < 280.0, 1] < 112.5)
+
+
+def test_a_u_turn_is_made_to_the_side_the_way_out_leaves_on(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    # In open water, east to (300.5, 100.5), then back west and a little south: a U-turn to starboard,
+    # so the route does not cross its own way in (a U-turn to port would, rejoining the way out).
+    w = tiny_world(area=box(0, 0, 400, 400), obstacles=[], safety=0.0, margin=20.0)
+    grid = FollowGrid(w.spec, w.free)
+    v, q = (300.5, 100.5), (20.5, 60.5)
+    out, _, stats = smooth_spans(np.array([[20.5, 100.5], v, q]), [], grid, radius_m=15.0, every_corner=True)
+    assert stats.tight == 0 and stats.turned_back == 0
+    assert _turn_radii(out).min() >= 15.0 - 0.5
+    assert out[:, 1].max() <= 100.5 + 1e-6
+    assert shapely.LineString(out).is_simple
 
 
 def test_a_turn_back_with_no_room_for_any_u_turn_is_counted_and_reported(tiny_world) -> None:  # type: ignore[no-untyped-def]

@@ -281,7 +281,7 @@ def _reversal(prev: XY, v: XY, q: XY, u: XY, grid: FollowGrid, radius_m: float) 
             continue
         apex = (v[0] - d * u[0], v[1] - d * u[1])
         t = min(0.5 * l2, d + REJOIN_RADII * r)
-        for arc in _half_circles(prev, apex, u, r):
+        for arc in _half_circles(prev, apex, u, r, 1.0 if u[0] * w[1] - u[1] * w[0] >= 0.0 else -1.0):
             # Back onto the way out (its own line), by a curve tangent to the turn and to the line.
             rejoin = _rejoin(arc[-1], (-u[0], -u[1]), (v[0] + t * w[0], v[1] + t * w[1]), w) if t > d + 2.0 * r else []
             if _clear_chain(grid, [prev] + arc + rejoin + [q]):
@@ -297,19 +297,21 @@ def _rejoin(a: XY, heading_a: XY, b: XY, heading_b: XY) -> list[XY]:
     return [(float(x), float(y)) for x, y in curve]
 
 
-def _half_circles(prev: XY, apex: XY, u: XY, r: float) -> list[list[XY]]:
+def _half_circles(prev: XY, apex: XY, u: XY, r: float, first: float = 1.0) -> list[list[XY]]:
     """The half circles of radius ``r`` as far along ``u`` as ``apex``, in the order to try them.
 
-    First those begun on the way in itself, turned wholly to port (or
-    starboard): the way in keeps its line to the turn, and needs room to
-    one side only; then those centred on the way in (which need two radii
-    of way in), the way in leaving its line two radii short of the apex.
+    First those begun on the way in itself, turned wholly to one side:
+    the way in keeps its line to the turn, and needs room to that side
+    only; then those centred on the way in (which need two radii of way
+    in), the way in leaving its line two radii short of the apex. Each
+    first to ``first`` (+1 port, -1 starboard: the side the way out leaves
+    on, so that rejoining it does not cross the way in).
     """
     out = []
     for shift in (1.0, 0.0):
         if math.dist(prev, apex) <= (2.0 - shift) * r + 1e-9:
             continue
-        for side in (1.0, -1.0):
+        for side in (first, -first):
             nx, ny = -u[1] * side, u[0] * side  # the turn to port, then to starboard
             # The circle's centre: a radius short of the apex's line, a radius beside the way in or on it.
             cx, cy = apex[0] - r * u[0] + shift * r * nx, apex[1] - r * u[1] + shift * r * ny
