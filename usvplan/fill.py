@@ -85,14 +85,10 @@ def gap_targets(
         # What lies beyond the footprint of every reachable cell cannot be searched from there: the
         # rest of the patch can (a patch up a narrow creek is searched as far as the footprint reaches).
         left &= dreach <= radius_m
-        while left.sum() * cell >= min_area_m2 and len(out) < max_points:
+        while left.any() and left.sum() * cell >= min_area_m2 and len(out) < max_points:
             depth = ndimage.distance_transform_edt(left, sampling=res)
             m = int(np.argmax(depth))
             mr, mc = divmod(m, left.shape[1])
-            if dreach[mr, mc] > radius_m:
-                # The deepest point cannot be searched from water the vehicle
-                # reaches: let the patch be.
-                break
             tr, tc = int(ir[mr, mc]), int(ic[mr, mc])
             x, y = spec.xy(r0 + tr, c0 + tc)
             out.append((float(x), float(y)))

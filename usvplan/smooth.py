@@ -275,13 +275,15 @@ def _reversal(prev: XY, v: XY, q: XY, u: XY, grid: FollowGrid, radius_m: float) 
     r = radius_m
     l2 = math.dist(v, q)
     w = ((q[0] - v[0]) / l2, (q[1] - v[1]) / l2)
+    # The side the way out leaves on: +1 port, -1 starboard.
+    side = 1.0 if u[0] * w[1] - u[1] * w[0] >= 0.0 else -1.0
     for back in REVERSAL_BACK_RADII:
         d = back * r
         if math.dist(prev, v) <= r + d:
             continue
         apex = (v[0] - d * u[0], v[1] - d * u[1])
         t = min(0.5 * l2, d + REJOIN_RADII * r)
-        for arc in _half_circles(prev, apex, u, r, 1.0 if u[0] * w[1] - u[1] * w[0] >= 0.0 else -1.0):
+        for arc in _half_circles(prev, apex, u, r, side):
             # Back onto the way out (its own line), by a curve tangent to the turn and to the line.
             rejoin = _rejoin(arc[-1], (-u[0], -u[1]), (v[0] + t * w[0], v[1] + t * w[1]), w) if t > d + 2.0 * r else []
             if _clear_chain(grid, [prev] + arc + rejoin + [q]):
@@ -312,7 +314,7 @@ def _half_circles(prev: XY, apex: XY, u: XY, r: float, first: float = 1.0) -> li
         if math.dist(prev, apex) <= (2.0 - shift) * r + 1e-9:
             continue
         for side in (first, -first):
-            nx, ny = -u[1] * side, u[0] * side  # the turn to port, then to starboard
+            nx, ny = -u[1] * side, u[0] * side  # the turn to port for side +1, to starboard for -1
             # The circle's centre: a radius short of the apex's line, a radius beside the way in or on it.
             cx, cy = apex[0] - r * u[0] + shift * r * nx, apex[1] - r * u[1] + shift * r * ny
             # From the centre's near side round through its far side along u to its other side.

@@ -455,7 +455,8 @@ def _gap_pieces(
     if not cov.missed_count:
         return []
     first = start if start is not None else (float(parts[0].points[0, 0]), float(parts[0].points[0, 1]))
-    reach = world.navigable if turn is None else world.navigable & turn
+    # ``turn`` lies in the navigable water (:func:`usvplan.grid.dilate.turnable`).
+    reach = world.navigable if turn is None else turn
     targets = gap_targets(world, reach, cov.patches, meter.radius_m, meter.min_missed_m2, first)
     return [_Piece(entries=(p,), ways=((("gap", None, np.array([p], dtype=np.float64)),),)) for p in targets]
 
