@@ -6,7 +6,7 @@ pursuit, constant speed, curvature at most 1 / radius) and reports how far
 it strays from the route and how near the true obstacles it then comes
 (``report.json`` ``turning.sailed_at_radius``). This plans bench_global's
 worlds as bench_global does (S = 283 m, the default layout) and prints that
-block for each, beside the route's own clearance.
+block for each, beside the route's length, coverage and own clearance.
 
 Usage::
 
@@ -35,8 +35,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--worlds", default=",".join(DEFAULT))
     args = ap.parse_args()
-    print("| world | safety m | route clearance m | tight turns | sailed: farthest off the route m | sailed: clearance m | nearer than the safety distance |")
-    print("|---|---:|---:|---:|---:|---:|---:|")
+    print("| world | route km | coverage % | safety m | route clearance m | tight turns | sailed: farthest off the route m | sailed: clearance m | "
+          "nearer than the safety distance |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name in args.worlds.split(","):
         area, chart, extra = WORLDS[name]
         if not str(chart).startswith("builtin:") and not Path(chart).exists():
@@ -50,7 +51,7 @@ def main() -> None:
                 raise SystemExit(f"{name}: usvplan failed ({proc.returncode}): {proc.stderr.strip()}")
             rep = json.loads((Path(tmp) / "report.json").read_text())
         sa, safety = rep["turning"]["sailed_at_radius"], rep["safety"]
-        print(f"| {name} | {safety['safety_m']:g} | {safety['min_clearance_m']:.1f} | {sa['stretches']} | {sa['max_deviation_m']:.1f} | "
+        print(f"| {name} | {rep['path']['length_m'] / 1000.0:.2f} | {rep['coverage']['percent']:.2f} | {safety['safety_m']:g} | {safety['min_clearance_m']:.1f} | {sa['stretches']} | {sa['max_deviation_m']:.1f} | "
               f"{sa['min_clearance_m']:.1f} | {sa['stretches_within_safety']} |", flush=True)
 
 

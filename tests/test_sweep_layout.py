@@ -21,7 +21,7 @@ from usvplan.grid.paths import PathFinder
 from usvplan.io.inputs import LoadedWorld
 from usvplan.mission import MissionParams
 from usvplan.pipeline import plan_mission
-from usvplan.sweep import SweepParams, cell_layout
+from usvplan.sweep import SweepParams, cell_layout, layout
 from usvplan.sweep.cells import decompose, stretches
 from usvplan.sweep.frame import frame_for
 from usvplan.sweep.layout import _percent_of
@@ -269,3 +269,47 @@ def test_water_everywhere_narrower_than_a_u_turn_fails_saying_so(tiny_world) -> 
         cell_layout(AREA, world, dataclasses.replace(along, turn_radius_m=TURN_R))
     # A vehicle that turns on the spot is laid along the channel.
     assert cell_layout(AREA, world, along).lanes
+
+
+# A lane line ends in a notch of the coast 30 m deep: the way on to the next line first heads back out of it.
+NOTCH_LAND = box(900.0, -200.0, 1200.0, 60.0).union(box(875.0, 60.0, 1200.0, 800.0))
+
+
+def test_a_lane_is_cut_back_where_the_way_on_turns_back_along_it(tiny_world, monkeypatch: pytest.MonkeyPatch) -> None:  # type: ignore[no-untyped-def]
+    world = world_of(tiny_world, [NOTCH_LAND])
+    east = dataclasses.replace(PARAMS, start=(0.0, 0.0))
+    radius = dataclasses.replace(east, turn_radius_m=TURN_R)
+
+    def first_lane_end(params: SweepParams) -> tuple[float, bool]:
+        # The first lane runs east along y = 50 into the notch; the way on leaves it for y = 150, round the notch's corner.
+        plan = cell_layout(AREA, world, params)
+        first = plan.lanes[0]
+        assert first.end is not None and abs(first.end[1] - 50.0) < 1e-3
+        out = next(leg for leg in plan.legs if leg.kind != "lane" and math.dist(leg.start, first.end) < 1e-6)
+        dx, dy = out.end[0] - out.start[0], out.end[1] - out.start[1]
+        return first.end[0], dx / math.hypot(dx, dy) < -0.5
+
+    cut, cut_heads_back = first_lane_end(radius)
+    # A vehicle that pivots is not cut: it sails to the notch's end and turns back there.
+    assert first_lane_end(east)[1]
+    with monkeypatch.context() as m:
+        m.setattr(layout, "_cut_turn_backs", lambda parts, grid, max_m: parts)
+        whole, whole_heads_back = first_lane_end(radius)
+    # Uncut, the lane's way on turns back out of the notch; cut, it leaves level with the corner, at most a radius short.
+    assert whole_heads_back and not cut_heads_back
+    assert whole - TURN_R - 1e-6 <= cut < whole
+
+
+def test_a_lane_is_not_cut_by_more_than_the_radius_nor_where_the_cut_would_cross_land(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    grid = FollowGrid(world_of(tiny_world, []).spec, world_of(tiny_world, []).navigable)
+    lane = np.array([[100.0, 300.0], [500.0, 300.0]])
+    back = layout._cut_tail(lane, np.array([[500.0, 300.0], [490.0, 305.0], [490.0, 400.0]]), grid, TURN_R)
+    assert back is not None
+    np.testing.assert_allclose(back[0], [[100.0, 300.0], [490.0, 300.0]])
+    np.testing.assert_allclose(back[1], [[490.0, 300.0], [490.0, 305.0], [490.0, 400.0]])
+    # 20 m back is more than the radius; a way leaving sideways does not turn back; a cut through the islet is refused.
+    assert layout._cut_tail(lane, np.array([[500.0, 300.0], [480.0, 305.0], [480.0, 400.0]]), grid, TURN_R) is None
+    assert layout._cut_tail(lane, np.array([[500.0, 300.0], [499.0, 320.0]]), grid, TURN_R) is None
+    islet = world_of(tiny_world, [box(486.0, 306.0, 490.0, 310.0)])
+    grid2 = FollowGrid(islet.spec, islet.navigable)
+    assert layout._cut_tail(lane, np.array([[500.0, 300.0], [488.0, 315.0], [488.0, 400.0]]), grid2, TURN_R) is None

@@ -125,7 +125,7 @@ def cell_layout(
     target = near_within(world.navigable, world.searchable, radius, world.spec.resolution) if gaps else world.searchable
     # Where the vehicle can turn back: lanes end, and gap points lie, only there.
     turn = turnable(world.navigable, params.turn_radius_m, world.spec.resolution) if params.turn_radius_m is not None else None
-    reach = _Reach(target, turn, near_within(turn, target, radius, world.spec.resolution) if turn is not None else None)
+    reach = _Reach(target, turn, near_within(turn, target, radius, world.spec.resolution) if turn is not None else None, params.turn_radius_m)
     tasks = [
         functools.partial(_lay, world, frame, lines, finder, start, radius, reach, params.spacing_m, tour, gaps)
         for frame, lines in _directions(area, world, params, finder, turn)
@@ -199,12 +199,14 @@ class _Reach:
 
     ``aim`` is the part of ``target`` within the footprint of where it can
     turn back (``None``: all of it): the gap rounds' aim is measured on it,
-    since no gap point can search the rest.
+    since no gap point can search the rest. ``turn_radius_m`` is the
+    vehicle's turning radius that ``turn`` is for, metres.
     """
 
     target: Mask
     turn: Mask | None
     aim: Mask | None = None
+    turn_radius_m: float | None = None
 
 
 def _lay(
@@ -221,13 +223,15 @@ def _lay(
 ) -> _Laid:
     """The stretches (or cells) of one direction toured with the gaps they leave (:func:`_toured`)."""
     pieces = _stretch_pieces(lines, frame) if tour == "stretches" else _cell_pieces(decompose(lines, frame, finder, spacing_m), frame)
-    parts, estimate, coverage_pct = _toured(world, pieces, finder, start, radius, reach.target if gaps else None, reach.turn, reach.aim)
+    parts, estimate, coverage_pct = _toured(
+        world, pieces, finder, start, radius, reach.target if gaps else None, reach.turn, reach.aim, reach.turn_radius_m
+    )
     return _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate, coverage_pct=coverage_pct)
 
 
 def _toured(
     world: GridWorld, pieces: list[_Piece], finder: PathFinder, start: XY | None, radius: float, target: Mask | None,
-    turn: Mask | None = None, aim: Mask | None = None,
+    turn: Mask | None = None, aim: Mask | None = None, cut_m: float | None = None,
 ) -> tuple[list[Part], float | None, float | None]:
     """The pieces toured, then, towards ``target`` (``None``: no gap visits), the gaps they leave visited.
 
@@ -238,7 +242,8 @@ def _toured(
     added while patches are missed, :data:`GAP_ROUNDS` of them, and more up
     to :data:`MAX_GAP_ROUNDS` while the route searches less than
     :data:`GAP_AIM_PCT` of ``aim`` (``None``: the target), the water gap
-    points can search.
+    points can search. Lanes are cut back by up to ``cut_m`` where a way
+    turns back along them (:func:`_cut_turn_backs`; ``None``: never).
 
     Returns
     -------
@@ -248,7 +253,7 @@ def _toured(
         (percent; ``None`` without one).
     """
     order, estimate = _order(pieces, finder, start)
-    parts = _parts(pieces, order, finder, start)
+    parts = _parts(pieces, order, finder, start, cut_m)
     if target is None:
         return parts, estimate, None
     for k in range(MAX_GAP_ROUNDS):
@@ -264,7 +269,7 @@ def _toured(
             break
         pieces = pieces + extra
         order, estimate = _order(pieces, finder, start)
-        parts = _parts(pieces, order, finder, start)
+        parts = _parts(pieces, order, finder, start, cut_m)
     else:
         cov = CoverageMeter(world, 2.0 * radius, radius, "swath", target=target, sweep_width_m=2.0 * radius).add(np.vstack([p.points for p in parts]))
     return parts, estimate, cov.percent
@@ -387,8 +392,9 @@ def _order(pieces: list[_Piece], finder: PathFinder, start: XY | None) -> tuple[
     return list(found.order), float(found.cost) if math.isfinite(found.cost) else None
 
 
-def _parts(pieces: list[_Piece], order: list[tuple[int, int]], finder: PathFinder, start: XY | None) -> list[Part]:
-    """The tour as route parts: lanes and gap points, joined by the shortest ways through the water."""
+def _parts(pieces: list[_Piece], order: list[tuple[int, int]], finder: PathFinder, start: XY | None, cut_m: float | None = None) -> list[Part]:
+    """The tour as route parts: lanes and gap points, joined by the shortest ways through the water
+    (lanes cut back where a way turns back along them: :func:`_cut_turn_backs`)."""
     parts: list[Part] = []
     pos = start
     for k, v in order:
@@ -403,7 +409,73 @@ def _parts(pieces: list[_Piece], order: list[tuple[int, int]], finder: PathFinde
             else:
                 parts.append(Part("way", pts, way_kind="turn"))
             pos = (float(pts[-1, 0]), float(pts[-1, 1]))
+    return _cut_turn_backs(parts, finder.grid, cut_m)
+
+
+def _cut_turn_backs(parts: list[Part], grid: FollowGrid, max_m: float | None) -> list[Part]:
+    """The parts with each lane cut back to where a way next to it turns back along it, by up to ``max_m``.
+
+    A lane runs to the edge of the navigable water; the shortest way on from
+    its end often first heads back along it, round a point of the coast.
+    Sailed as planned, that is a reversal a few metres long that no vehicle
+    of the turning radius can make: it loops, and a vehicle following the
+    waypoints cuts the loop towards the coast. Where the way's first leg
+    (or, into a lane, its last) turns back by more than 120 degrees, the
+    lane ends (or begins) level with that leg's far end instead, if the
+    cut is at most ``max_m`` (the turning radius) and the new leg is clear.
+    The lane's band loses at most that much, beside water the way searches.
+    ``None``: no cut (a vehicle that turns on the spot).
+    """
+    if max_m is None:
+        return parts
+    for k, part in enumerate(parts):
+        if part.kind != "way":
+            continue
+        if k > 0 and parts[k - 1].kind == "lane":
+            cut = _cut_tail(parts[k - 1].points, part.points, grid, max_m)
+            if cut is not None:
+                parts[k - 1].points, part.points = cut
+        if k + 1 < len(parts) and parts[k + 1].kind == "lane":
+            cut = _cut_tail(parts[k + 1].points[::-1], part.points[::-1], grid, max_m)
+            if cut is not None:
+                parts[k + 1].points, part.points = cut[0][::-1].copy(), cut[1][::-1].copy()
     return parts
+
+
+#: A way's first leg turns back along the lane when the cosine of its angle with the lane is below this (120 degrees).
+TURN_BACK_COS = -0.5
+
+
+def _cut_tail(lane: Points, way: Points, grid: FollowGrid, max_m: float) -> tuple[Points, Points] | None:
+    """The lane cut back level with a turning point of the way near its end, and the way from there; ``None``: no cut.
+
+    ``way`` starts at the lane's end. The turning point is the way's last
+    vertex within twice ``max_m`` of the lane's end that lies back along
+    the lane (:data:`TURN_BACK_COS`), level with a point of its last
+    segment at most ``max_m`` back, and in sight of that point (a grid way
+    can start with a jog of a cell).
+    """
+    if len(lane) < 2 or len(way) < 2:
+        return None
+    end = lane[-1]
+    seg = end - lane[-2]
+    seg_len = float(np.hypot(*seg))
+    if seg_len < 1e-6:
+        return None
+    u = seg / seg_len
+    for j in range(len(way) - 1, 0, -1):
+        w = way[j]
+        out_len = math.dist(end, w)
+        if out_len > 2.0 * max_m or out_len < 1e-6:
+            continue
+        back = -float((w - end) @ u)
+        if back < -TURN_BACK_COS * out_len or back > min(max_m, seg_len - 1e-3):
+            continue
+        q = end - back * u
+        if grid.clear((float(q[0]), float(q[1])), (float(w[0]), float(w[1]))):
+            rest = way[j:] if math.dist(q, w) > 1e-6 else way[j + 1 :]
+            return np.vstack([lane[:-1], q]), np.vstack([q, rest])
+    return None
 
 
 def _way_points(finder: PathFinder, a: XY, b: XY) -> Points:
