@@ -29,6 +29,7 @@ LAYERS: list[set[str]] = [
     {"usvplan.sweep.cells"},
     {"usvplan.fill", "usvplan.sweep.parallel", "usvplan.smooth", "usvplan.avoid.decision", "usvplan.avoid.forward", "usvplan.avoid.bug2",
      "usvplan.avoid.apf"},
+    {"usvplan.sweep.through"},
     {"usvplan.sweep.layout", "usvplan.avoid.multimode", "usvplan.avoid.rrt"},
     {"usvplan.sweep"},
     {"usvplan.avoid"},

@@ -393,3 +393,28 @@ def test_a_vehicle_that_turns_on_the_spot_is_laid_without_room_to_turn(tmp_path:
         assert sailed["stretches"] >= 1 and sailed["stretches_within_safety"] == 0
         assert sailed["min_clearance_m"] >= rep["parameters"]["safety_m"]
     assert radius["turning"]["sailed_at_radius"]["stretches"] <= pivot["turning"]["sailed_at_radius"]["stretches"]
+
+
+def test_a_river_too_narrow_to_turn_in_is_planned_as_one_pass_and_the_report_says_so(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    import shapely
+    from shapely.geometry import LineString, box, mapping
+
+    to_ll = Transformer.from_crs(UTM51N, CRS.from_epsg(4326), always_xy=True)
+    # A river 90 m wide winding 2.4 km west to east through the area, 50 m of navigable water at the default safety of 20 m.
+    river = LineString([(397000, 4300000), (400000, 4300000), (400800, 4299600), (401600, 4300500), (404000, 4300300)]).buffer(45.0)
+    shapes = {"land": box(396000, 4298000, 405000, 4302000).difference(river), "area": box(400000, 4299200, 402400, 4300900)}
+    for name, shape in shapes.items():
+        geom = mapping(shapely.transform(shape, lambda xy: np.column_stack(to_ll.transform(xy[:, 0], xy[:, 1]))))
+        (tmp_path / f"{name}.geojson").write_text(json.dumps({"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {}, "geometry": geom}]}))
+    out = tmp_path / "out"
+    assert run(tmp_path / "area.geojson", "--chart", tmp_path / "land.geojson", "--spacing", "283", "--out", out, "--formats", "report,geojson") == 0
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["cells"]["one_pass"] is True and rep["coverage"]["percent"] >= 99.0
+    assert rep["safety"]["min_clearance_m"] >= 20.0
+    warned = [w for w in rep["warnings"] if "one pass through the area" in w]
+    assert len(warned) == 1 and warned[0] in capsys.readouterr().err
+    assert warned[0] in (out / "report.md").read_text()
+    # In at one edge of the area, out at the other: the route's ends lie outside it, on either side.
+    route = utm(of_kind(features(out / "route.geojson"), "route")[0]["geometry"]["coordinates"])
+    xs = sorted((route[0, 0], route[-1, 0]))
+    assert xs[0] < 400000 and xs[1] > 402400

@@ -21,7 +21,8 @@ from usvplan.grid.paths import PathFinder
 from usvplan.io.inputs import LoadedWorld
 from usvplan.mission import MissionParams
 from usvplan.pipeline import plan_mission
-from usvplan.sweep import SweepParams, cell_layout, layout
+from usvplan.report import mission_warnings
+from usvplan.sweep import SweepParams, cell_layout, layout, through
 from usvplan.sweep.cells import decompose, stretches
 from usvplan.sweep.frame import frame_for
 from usvplan.sweep.layout import _percent_of
@@ -259,16 +260,57 @@ def test_the_gap_rounds_aim_is_measured_on_the_water_gap_points_can_search(tiny_
     assert _percent_of(cov, aim) > cov.percent
 
 
-def test_water_everywhere_narrower_than_a_u_turn_fails_saying_so(tiny_world) -> None:  # type: ignore[no-untyped-def]
-    # A channel 30 m wide across the area: 20 m of navigable water at safety 5 m, where no U-turn of 15 m fits.
-    banks = [box(-200.0, 315.0, 1200.0, 800.0), box(-200.0, -200.0, 1200.0, 285.0)]
-    world = world_of(tiny_world, banks)
+# A river 80 m wide winding through the area from west to east: 70 m of navigable water at safety 5 m.
+RIVER = LineString([(-200.0, 300.0), (300.0, 300.0), (500.0, 150.0), (700.0, 450.0), (1200.0, 300.0)]).buffer(40.0)
+RIVER_LAND = box(-200.0, -200.0, 1200.0, 800.0).difference(RIVER)
+#: No U-turn of this radius fits in the river.
+RIVER_TURN_R = 40.0
+
+
+def test_a_river_narrower_than_a_u_turn_is_searched_in_one_pass_through_it(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    world = world_of(tiny_world, [RIVER_LAND])
+    assert world.navigable.any() and not turnable(world.navigable, RIVER_TURN_R, world.spec.resolution).any()
+    m = plan_mission(world, AREA, MissionParams(sweep=PARAMS, turn_radius_m=RIVER_TURN_R))
+    assert m.plan.one_pass
+    # In at the west edge, out at the east, never turning back; the direction asked for (course 090) gives way to the river's.
+    assert min(m.route[0][0], m.route[-1][0]) < 0.0 and max(m.route[0][0], m.route[-1][0]) > 1000.0
+    assert not through.turns_back(m.route)
+    assert m.coverage.percent >= 99.0
+    assert LineString(m.route).distance(RIVER_LAND) >= 5.0 - 1e-6
+    assert any("one pass through the area that never turns back" in w for w in mission_warnings(m))
+    # A vehicle that pivots is laid lanes as anywhere else.
+    assert not plan_mission(world, AREA, MissionParams(sweep=PARAMS, turn_radius_m=RIVER_TURN_R, turns_on_the_spot=True)).plan.one_pass
+    # Launched in the river, it sails out of the area the way that searches more of it, and the rest is missed.
+    launched = plan_mission(world, AREA, MissionParams(sweep=dataclasses.replace(PARAMS, start=(500.0, 150.0)), turn_radius_m=RIVER_TURN_R))
+    assert launched.plan.one_pass and math.dist(launched.route[0], (500.0, 150.0)) < 10.0
+    assert launched.route[-1][0] < 0.0 or launched.route[-1][0] > 1000.0
+    assert not through.turns_back(launched.route)
+    assert 40.0 < launched.coverage.percent < 80.0
+
+
+def test_a_creek_narrower_than_a_u_turn_with_one_way_out_fails_saying_so(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    # The creek enters from the west and ends inside the area: a vehicle that cannot turn back would be trapped in it.
+    creek = box(-200.0, 285.0, 600.0, 315.0)
+    world = world_of(tiny_world, [box(-200.0, -200.0, 1200.0, 800.0).difference(creek)])
     assert world.navigable.any() and not turnable(world.navigable, TURN_R, world.spec.resolution).any()
     along = dataclasses.replace(PARAMS, angle_deg=0.0)
-    with pytest.raises(PlanningError, match=r"radius of 15\.0 m can turn back: .* narrower than its U-turn .*--turns-on-the-spot"):
+    with pytest.raises(PlanningError, match=r"radius of 15\.0 m can turn back: .* narrower than its U-turn .*--turns-on-the-spot.*; "
+                                            r"nor is it searched by one pass through the area"):
         cell_layout(AREA, world, dataclasses.replace(along, turn_radius_m=TURN_R))
-    # A vehicle that turns on the spot is laid along the channel.
+    # A vehicle that turns on the spot is laid into the creek.
     assert cell_layout(AREA, world, along).lanes
+
+
+def test_one_pass_joins_two_openings_of_the_water_on_the_area_edge(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    world = world_of(tiny_world, [RIVER_LAND])
+    ends = through.openings(world)
+    # The river crosses the area's west edge once, on its line at y = 300, and the east edge once, at y = 360.
+    west, east = sorted(ends)
+    assert len(ends) == 2 and abs(west[0]) < 10.0 and abs(east[0] - 1000.0) < 10.0
+    assert abs(west[1] - 300.0) < 10.0 and abs(east[1] - 360.0) < 10.0
+    # A corner of 150 degrees or more turns back; one of 120 does not.
+    assert through.turns_back(np.array([[0.0, 0.0], [100.0, 0.0], [10.0, 20.0]]))
+    assert not through.turns_back(np.array([[0.0, 0.0], [100.0, 0.0], [50.0, 86.0]]))
 
 
 # A lane line ends in a notch of the coast 30 m deep: the way on to the next line first heads back out of it.

@@ -131,6 +131,7 @@ class Cells:
     tour_estimate_m: float | None
     planned_coverage_percent: float | None
     too_narrow_to_turn_m2: float | None
+    one_pass: bool
 
 
 @dataclass(frozen=True)
@@ -389,7 +390,8 @@ def mission_warnings(m: Mission) -> tuple[str, ...]:
     Lanes and legs not sailed; the route closer to an obstacle than
     ``--safety``; turns the vehicle cannot make within its radius, and the
     places where a vehicle of that radius would sail nearer an obstacle; a
-    spacing wider than the sweep width; a launch position not used; water
+    spacing wider than the sweep width; a launch position not used; a
+    route that is one pass through water too narrow to turn back in; water
     cut off or out of reach over 1 % of the area's water; coverage short.
     """
     out = [f"lane {lane.number} skipped: {lane.skipped}" for lane in m.plan.lanes if lane.skipped is not None]
@@ -397,8 +399,16 @@ def mission_warnings(m: Mission) -> tuple[str, ...]:
         if r.status in ("skipped", "stopped", "partial"):
             what = f"lane {r.lane}" if r.lane is not None else f"{r.kind} leg {r.index}"
             out.append(f"{what} {r.status}: {r.reason}")
-    out += _clearance_warnings(m) + _turn_warnings(m) + _sailed_warnings(m) + _coverage_warnings(m) + _start_warnings(m)
+    out += _one_pass_warnings(m) + _clearance_warnings(m) + _turn_warnings(m) + _sailed_warnings(m) + _coverage_warnings(m) + _start_warnings(m)
     return tuple(out)
+
+
+def _one_pass_warnings(m: Mission) -> list[str]:
+    if not m.plan.one_pass:
+        return []
+    return [f"the navigable water is everywhere narrower than a U-turn of the turning radius {m.turn_radius_m:.1f} m: the route is "
+            "one pass through the area that never turns back, and ends at its far side, where the vehicle must be recovered "
+            "or find room to turn (--turns-on-the-spot for a vehicle that can pivot)"]
 
 
 def _clearance_warnings(m: Mission) -> list[str]:
@@ -617,6 +627,7 @@ def _cells(m: Mission) -> Cells:
         tour_estimate_m=rounded(plan.tour_estimate_m) if plan.tour_estimate_m is not None else None,
         planned_coverage_percent=rounded(plan.planned_coverage_pct, 3) if plan.planned_coverage_pct is not None else None,
         too_narrow_to_turn_m2=rounded(plan.narrow_m2),
+        one_pass=plan.one_pass,
     )
 
 

@@ -189,6 +189,10 @@ class SweepPlan:
         vehicle can turn back (up channels too narrow for a U-turn of its
         turning radius: :attr:`SweepParams.turn_radius_m`), square metres:
         the route searches it only where it passes through.
+    one_pass
+        Laid for a vehicle that can turn back nowhere in the navigable
+        water (everywhere narrower than its U-turn): one pass through the
+        area that never turns back, ending at its far side.
     """
 
     lanes: tuple[Lane, ...]
@@ -204,6 +208,7 @@ class SweepPlan:
     tour_estimate_m: float | None = None
     planned_coverage_pct: float | None = None
     narrow_m2: float = 0.0
+    one_pass: bool = False
 
     @classmethod
     def laid(

@@ -53,6 +53,7 @@ from usvplan.order import TourProblem, best_tour
 from usvplan.sweep.base import Lane, Leg, LegKind, SweepParams, SweepPlan
 from usvplan.sweep.cells import Cell, Stretch, decompose, stretches
 from usvplan.sweep.frame import Frame, frame_for
+from usvplan.sweep.through import through_pass
 from usvplan.world import GridWorld
 
 #: What the tour orders: each stretch alone, or the boustrophedon cells (the alternative measured).
@@ -130,8 +131,14 @@ def cell_layout(
         functools.partial(_lay, world, frame, lines, finder, start, radius, reach, params.spacing_m, tour, gaps)
         for frame, lines in _directions(area, world, params, finder, turn)
     ]
+    if not tasks and turn is not None:
+        # Nowhere to turn back (a river narrower than a U-turn): the water may still be searched in one pass through it.
+        way = through_pass(world, finder, target, radius, start)
+        if way is not None:
+            return _one_pass_plan(way, params)
     if not tasks:
-        raise PlanningError(_no_lanes(area, world, params, finder, turn))
+        why = _no_lanes(area, world, params, finder, turn)
+        raise PlanningError(why + ("; nor is it searched by one pass through the area" if turn is not None else ""))
     # The directions are independent and each takes seconds: laid at once where there are cores for
     # it, sharing the coarse grid built once here (in a child it would be built again).
     _ = finder.coarse
@@ -158,6 +165,17 @@ def cell_layout(
         planned_coverage_pct=best.coverage_pct,
         narrow_m2=_narrow_m2(world, reach),
     )
+
+
+def _one_pass_plan(way: Points, params: SweepParams) -> SweepPlan:
+    """The plan of one pass along ``way``: each straight leg a lane (:mod:`usvplan.sweep.through`)."""
+    lanes, legs = [], []
+    for k, (a, b) in enumerate(zip(way[:-1], way[1:]), start=1):
+        pa, pb = (float(a[0]), float(a[1])), (float(b[0]), float(b[1]))
+        lanes.append(Lane(number=k, line=k, offset_m=0.0, start=pa, end=pb, clipped_start=pa, clipped_end=pb))
+        legs.append(Leg(kind="lane", start=pa, end=pb, lane=k, cell=1))
+    first = math.degrees(math.atan2(way[1, 0] - way[0, 0], way[1, 1] - way[0, 1])) % 360.0
+    return SweepPlan.laid(lanes, legs, first, params, legs[0].start, layout="cells", cells=1, one_pass=True)
 
 
 def _no_lanes(area: BaseGeometry, world: GridWorld, params: SweepParams, finder: PathFinder, turn: Mask | None) -> str:

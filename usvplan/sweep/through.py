@@ -1,0 +1,97 @@
+"""One pass through water too narrow to turn back in.
+
+A vehicle that cannot pivot turns back only where a U-turn of its radius
+fits (:func:`usvplan.grid.dilate.turnable`). Where the search area's
+navigable water is nowhere that wide (a river, a canal, a channel between
+islands), no lane can end inside it; yet the vehicle can search it by
+sailing through: in where the water enters the area, out where it leaves
+it, never turning back. This lays that pass: the shortest way through the
+navigable water between two of the places where it crosses the area's
+edge (or from the launch position to one of them), the one that searches
+most of the water. Each straight leg of the way is a lane of the plan.
+"""
+
+from __future__ import annotations
+
+import math
+from itertools import combinations
+
+import numpy as np
+from scipy import ndimage
+
+from usvplan.coverage import searched_mask
+from usvplan.geometry import XY, Mask, Points
+from usvplan.grid.paths import PathFinder, simplify_clear
+from usvplan.smooth import REVERSAL_DEG
+from usvplan.world import GridWorld
+
+#: The openings tried, the largest first: a pass joins two of them.
+MAX_OPENINGS = 8
+
+
+def through_pass(world: GridWorld, finder: PathFinder, target: Mask, radius_m: float, start: XY | None) -> Points | None:
+    """The way that searches most of ``target`` in one pass that never turns back, metres; ``None``: no such way.
+
+    Parameters
+    ----------
+    world
+        The grid world.
+    finder
+        Ways through its navigable water.
+    target
+        The water to search.
+    radius_m
+        The footprint's radius, metres: the route searches within it.
+    start
+        The launch position (the pass begins there), or ``None``: the pass
+        begins where the water enters the area.
+    """
+    ends = openings(world)
+    pairs = [(start, b) for b in ends] if start is not None else list(combinations(ends, 2))
+    best: tuple[int, float, Points] | None = None
+    for a, b in pairs:
+        way = finder.long_path(a, b)
+        if way is None:
+            continue
+        # Fewer, longer legs (lanes), still clear: the finder's way keeps bends of half a cell.
+        way = simplify_clear(way, world.spec.resolution, finder.grid)
+        if turns_back(way):
+            continue
+        searched = int(np.count_nonzero(target & searched_mask(world, way, radius_m)))
+        key = (searched, -_length(way))
+        if best is None or key > best[:2]:
+            best = (searched, -_length(way), way)
+    return None if best is None else best[2]
+
+
+def openings(world: GridWorld) -> list[XY]:
+    """Where the navigable water crosses the area's edge: a navigable cell just outside it for each crossing, metres."""
+    nav = world.navigable
+    inside = nav & world.area_mask
+    outside = nav & ~world.area_mask
+    edge = outside & ndimage.binary_dilation(inside)
+    labels, n = ndimage.label(edge, structure=np.ones((3, 3), dtype=bool))
+    if n == 0:
+        return []
+    sizes = np.bincount(labels.ravel(), minlength=n + 1)[1:]
+    out: list[XY] = []
+    for k in np.argsort(-sizes, kind="stable")[:MAX_OPENINGS]:
+        rows, cols = np.nonzero(labels == k + 1)
+        # The crossing's middle cell: the one nearest its centroid.
+        i = int(np.argmin((rows - rows.mean()) ** 2 + (cols - cols.mean()) ** 2))
+        x, y = world.spec.xy(rows[i], cols[i])
+        out.append((float(x), float(y)))
+    return out
+
+
+def turns_back(way: Points) -> bool:
+    """Whether ``way`` turns back anywhere (a corner the smoother would make a U-turn: :data:`usvplan.smooth.REVERSAL_DEG` or more)."""
+    d = np.diff(way, axis=0)
+    d = d[np.hypot(d[:, 0], d[:, 1]) > 1e-6]
+    heading = np.arctan2(d[:, 1], d[:, 0])
+    turn = np.abs((np.diff(heading) + np.pi) % (2.0 * np.pi) - np.pi)
+    return bool((turn >= math.radians(REVERSAL_DEG) - 1e-9).any())
+
+
+def _length(way: Points) -> float:
+    return float(np.hypot(*np.diff(way, axis=0).T).sum())
