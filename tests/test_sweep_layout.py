@@ -288,6 +288,26 @@ def test_a_river_narrower_than_a_u_turn_is_searched_in_one_pass_through_it(tiny_
     assert 40.0 < launched.coverage.percent < 80.0
 
 
+def test_a_river_with_room_to_turn_in_one_pool_only_is_searched_in_one_pass_too(tiny_world, monkeypatch: pytest.MonkeyPatch) -> None:  # type: ignore[no-untyped-def]
+    # A pool 130 m across on the river at x = 400: the only water where a U-turn of the radius fits.
+    world = world_of(tiny_world, [RIVER_LAND.difference(shapely.Point(400.0, 225.0).buffer(65.0))])
+    turn = turnable(world.navigable, RIVER_TURN_R, world.spec.resolution)
+    assert turn.any()
+    x, _ = world.spec.xy(*np.nonzero(turn))
+    assert (abs(x - 400.0) < 150.0).all()
+    # Lanes ending in the pool alone would search it and the river near it; one pass searches the whole river.
+    m = plan_mission(world, AREA, MissionParams(sweep=PARAMS, turn_radius_m=RIVER_TURN_R))
+    assert m.plan.one_pass and m.coverage.percent >= 99.0
+    assert not through.turns_back(m.route)
+    # The lanes' own plan, never set against the pass, searches much less: the river far from the pool is up channels too narrow.
+    below = layout.ONE_PASS_BELOW_PCT
+    monkeypatch.setattr(layout, "ONE_PASS_BELOW_PCT", 0.0)
+    laid = cell_layout(AREA, world, dataclasses.replace(PARAMS, turn_radius_m=RIVER_TURN_R))
+    assert not laid.one_pass and laid.narrow_m2 > 0.0
+    assert laid.planned_coverage_pct is not None and m.plan.planned_coverage_pct is not None
+    assert laid.planned_coverage_pct < 0.5 * m.plan.planned_coverage_pct and laid.planned_coverage_pct < below
+
+
 def test_a_creek_narrower_than_a_u_turn_with_one_way_out_fails_saying_so(tiny_world) -> None:  # type: ignore[no-untyped-def]
     # The creek enters from the west and ends inside the area: a vehicle that cannot turn back would be trapped in it.
     creek = box(-200.0, 285.0, 600.0, 315.0)

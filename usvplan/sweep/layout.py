@@ -53,7 +53,7 @@ from usvplan.order import TourProblem, best_tour
 from usvplan.sweep.base import Lane, Leg, LegKind, SweepParams, SweepPlan
 from usvplan.sweep.cells import Cell, Stretch, decompose, stretches
 from usvplan.sweep.frame import Frame, frame_for
-from usvplan.sweep.through import through_pass
+from usvplan.sweep.through import Pass, through_pass
 from usvplan.world import GridWorld
 
 #: What the tour orders: each stretch alone, or the boustrophedon cells (the alternative measured).
@@ -131,19 +131,38 @@ def cell_layout(
         functools.partial(_lay, world, frame, lines, finder, start, radius, reach, params.spacing_m, tour, gaps)
         for frame, lines in _directions(area, world, params, finder, turn)
     ]
-    if not tasks and turn is not None:
-        # Nowhere to turn back (a river narrower than a U-turn): the water may still be searched in one pass through it.
-        way = through_pass(world, finder, target, radius, start)
-        if way is not None:
-            return _one_pass_plan(way, params)
     if not tasks:
-        why = _no_lanes(area, world, params, finder, turn)
-        raise PlanningError(why + ("; nor is it searched by one pass through the area" if turn is not None else ""))
+        return _without_lanes(area, world, params, finder, reach, radius, start)
     # The directions are independent and each takes seconds: laid at once where there are cores for
     # it, sharing the coarse grid built once here (in a child it would be built again).
     _ = finder.coarse
-    laid = side_by_side(tasks)
-    best = min(laid, key=lambda one: one.length_m)
+    best = min(side_by_side(tasks), key=lambda one: one.length_m)
+    if reach.turn is not None and best.coverage_pct is not None and best.coverage_pct < ONE_PASS_BELOW_PCT:
+        # Room to turn in a few places only (a river with pools): one pass through it may search more.
+        one = through_pass(world, finder, target, radius, start)
+        if one is not None and one.searched_pct > best.coverage_pct:
+            return _one_pass_plan(one, params)
+    return _plan_of(best, world, reach, params, start)
+
+
+#: A plan whose lanes search less than this share of the water (percent) is set against one pass through it.
+ONE_PASS_BELOW_PCT = 95.0
+
+
+def _without_lanes(
+    area: BaseGeometry, world: GridWorld, params: SweepParams, finder: PathFinder, reach: _Reach, radius: float, start: XY | None,
+) -> SweepPlan:
+    """The plan where no lane can be laid: one pass through water nowhere wide enough to turn back in, else an error."""
+    if reach.turn is not None:
+        one = through_pass(world, finder, reach.target, radius, start)
+        if one is not None:
+            return _one_pass_plan(one, params)
+    why = _no_lanes(area, world, params, finder, reach.turn)
+    raise PlanningError(why + ("; nor is it searched by one pass through the area" if reach.turn is not None else ""))
+
+
+def _plan_of(best: _Laid, world: GridWorld, reach: _Reach, params: SweepParams, start: XY | None) -> SweepPlan:
+    """The plan of the direction laid best."""
     frame, lines = best.frame, best.lines
     lanes, legs, cells = _legs(best.parts, frame, params.spacing_m)
     # The search begins where the route does, or, from a launch position, where its first transit ends.
@@ -167,15 +186,17 @@ def cell_layout(
     )
 
 
-def _one_pass_plan(way: Points, params: SweepParams) -> SweepPlan:
-    """The plan of one pass along ``way``: each straight leg a lane (:mod:`usvplan.sweep.through`)."""
+def _one_pass_plan(one: Pass, params: SweepParams) -> SweepPlan:
+    """The plan of one pass: each straight leg a lane (:mod:`usvplan.sweep.through`)."""
+    way = one.way
     lanes, legs = [], []
     for k, (a, b) in enumerate(zip(way[:-1], way[1:]), start=1):
         pa, pb = (float(a[0]), float(a[1])), (float(b[0]), float(b[1]))
         lanes.append(Lane(number=k, line=k, offset_m=0.0, start=pa, end=pb, clipped_start=pa, clipped_end=pb))
         legs.append(Leg(kind="lane", start=pa, end=pb, lane=k, cell=1))
     first = math.degrees(math.atan2(way[1, 0] - way[0, 0], way[1, 1] - way[0, 1])) % 360.0
-    return SweepPlan.laid(lanes, legs, first, params, legs[0].start, layout="cells", cells=1, one_pass=True)
+    return SweepPlan.laid(lanes, legs, first, params, legs[0].start, layout="cells", cells=1, planned_coverage_pct=one.searched_pct,
+                          one_pass=True)
 
 
 def _no_lanes(area: BaseGeometry, world: GridWorld, params: SweepParams, finder: PathFinder, turn: Mask | None) -> str:

@@ -14,6 +14,7 @@ most of the water. Each straight leg of the way is a lane of the plan.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from itertools import combinations
 
 import numpy as np
@@ -29,8 +30,24 @@ from usvplan.world import GridWorld
 MAX_OPENINGS = 8
 
 
-def through_pass(world: GridWorld, finder: PathFinder, target: Mask, radius_m: float, start: XY | None) -> Points | None:
-    """The way that searches most of ``target`` in one pass that never turns back, metres; ``None``: no such way.
+@dataclass(frozen=True)
+class Pass:
+    """One pass through the water.
+
+    Attributes
+    ----------
+    way
+        Its points, metres (local CRS).
+    searched_pct
+        The share of the water to search within its footprint, percent.
+    """
+
+    way: Points
+    searched_pct: float
+
+
+def through_pass(world: GridWorld, finder: PathFinder, target: Mask, radius_m: float, start: XY | None) -> Pass | None:
+    """The pass that searches most of ``target`` and never turns back; ``None``: no such pass.
 
     Parameters
     ----------
@@ -61,7 +78,10 @@ def through_pass(world: GridWorld, finder: PathFinder, target: Mask, radius_m: f
         key = (searched, -_length(way))
         if best is None or key > best[:2]:
             best = (searched, -_length(way), way)
-    return None if best is None else best[2]
+    if best is None:
+        return None
+    total = np.count_nonzero(target)
+    return Pass(way=best[2], searched_pct=100.0 * best[0] / total if total else 100.0)
 
 
 def openings(world: GridWorld) -> list[XY]:
