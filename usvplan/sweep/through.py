@@ -21,7 +21,7 @@ import numpy as np
 from scipy import ndimage
 
 from usvplan.coverage import searched_mask
-from usvplan.geometry import XY, Mask, Points
+from usvplan.geometry import XY, Mask, Points, length
 from usvplan.grid.paths import PathFinder, simplify_clear
 from usvplan.smooth import REVERSAL_DEG
 from usvplan.world import GridWorld
@@ -74,10 +74,10 @@ def through_pass(world: GridWorld, finder: PathFinder, target: Mask, radius_m: f
         way = simplify_clear(way, world.spec.resolution, finder.grid)
         if turns_back(way):
             continue
-        searched = int(np.count_nonzero(target & searched_mask(world, way, radius_m)))
-        key = (searched, -_length(way))
+        # The most water searched, then the shortest.
+        key = (int(np.count_nonzero(target & searched_mask(world, way, radius_m))), -length(way))
         if best is None or key > best[:2]:
-            best = (searched, -_length(way), way)
+            best = (*key, way)
     if best is None:
         return None
     total = np.count_nonzero(target)
@@ -111,7 +111,3 @@ def turns_back(way: Points) -> bool:
     heading = np.arctan2(d[:, 1], d[:, 0])
     turn = np.abs((np.diff(heading) + np.pi) % (2.0 * np.pi) - np.pi)
     return bool((turn >= math.radians(REVERSAL_DEG) - 1e-9).any())
-
-
-def _length(way: Points) -> float:
-    return float(np.hypot(*np.diff(way, axis=0).T).sum())
