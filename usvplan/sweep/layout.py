@@ -20,6 +20,10 @@ Lanes end, and gap-filling points lie, only where a U-turn of the
 vehicle's turning radius fits in the navigable water
 (:func:`usvplan.grid.dilate.turnable`; ``SweepParams.turn_radius_m``), so
 that a vehicle that cannot pivot is never sent where it cannot turn back.
+Where the water is nowhere (or, for what the lanes would search, hardly
+anywhere) that wide, the route is one pass through it
+(:mod:`usvplan.sweep.through`); where the way on from a lane's end first
+turns back along it, the lane is cut back (:func:`_cut_turn_backs`).
 
 Every way between stretches (turn, transit) is the shortest through the
 navigable water, simplified without crossing a cell the vehicle may not
