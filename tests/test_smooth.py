@@ -191,7 +191,8 @@ def test_a_turn_back_at_the_waters_edge_is_a_u_turn_to_the_open_side(tiny_world)
     # The way out is back on its own line five radii past the turn, and stays on it to q.
     line = np.array(q) - np.array(v)
     after = out[int(np.argmax(out[:, 0])) :]
-    off = np.abs(np.cross(line / np.hypot(*line), after - np.array(v)))
+    unit, rel = line / np.hypot(*line), after - np.array(v)
+    off = np.abs(unit[0] * rel[:, 1] - unit[1] * rel[:, 0])
     along = (after - np.array(v)) @ (line / np.hypot(*line))
     assert off[along > 5 * 15.0 + 1e-6].max() < 1e-6 and off.max() <= 2 * 15.0 + 1e-6
 

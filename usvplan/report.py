@@ -406,9 +406,10 @@ def mission_warnings(m: Mission) -> tuple[str, ...]:
 def _one_pass_warnings(m: Mission) -> list[str]:
     if not m.plan.one_pass:
         return []
-    return [f"the navigable water is nowhere, or only in places that lanes would search less from, wide enough for a U-turn of the "
-            f"turning radius {m.turn_radius_m:.1f} m: the route is one pass through the area that never turns back, and ends at its "
-            "far side, where the vehicle must be recovered or find room to turn (--turns-on-the-spot for a vehicle that can pivot)"]
+    return [f"lanes can end only where a U-turn of the turning radius {m.turn_radius_m:.1f} m fits, and the navigable water is that "
+            "wide nowhere, or in too few places for lanes to search it: the route is one pass through the area that never turns "
+            "back, and ends at its far side, where the vehicle must be recovered or find room to turn "
+            "(--turns-on-the-spot for a vehicle that can pivot)"]
 
 
 def _clearance_warnings(m: Mission) -> list[str]:
