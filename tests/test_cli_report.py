@@ -118,3 +118,17 @@ def test_help_gives_units_and_defaults(capsys) -> None:  # type: ignore[no-untyp
     for opt, bit in (("--spacing", "metres"), ("--speed", "knots"), ("--safety", "[default: 20.0]"),
                      ("--resolution", "[default: 10.0]"), ("--min-coverage", "PCT"), ("--footprint", "[default: swath]")):
         assert opt in text and bit in text, opt
+
+
+def test_on_the_annapolis_enc_no_tight_stretch_sails_nearer_land_than_the_safety_distance(sample: Path, tmp_path: Path) -> None:
+    # The setting on the ENC. A lane ending in a notch of the shore, 15 m past where the way on heads
+    # back out of it, was looped by the smoother and cut by a vehicle of the radius, 2.7 m from land at 15 m.
+    args = ["plan", str(sample / "areas/annapolis_search.geojson"), "--chart", str(data_path("enc/US5MD1MC/US5MD1MC.000")),
+            "-r", "10", "--min-depth", "2", "--safety", "15", "--spacing", "283", "--out", str(tmp_path), "--formats", "report", "-q"]
+    assert main(args) == 0
+    rep = json.loads((tmp_path / "report.json").read_text())
+    sailed = rep["turning"]["sailed_at_radius"]
+    assert sailed["stretches"] > 0 and sailed["stretches_within_safety"] == 0
+    assert sailed["min_clearance_m"] >= 15.0 and rep["safety"]["min_clearance_m"] >= 15.0
+    assert rep["coverage"]["percent"] >= 99.0
+    assert not any("tight stretch" in w for w in rep["warnings"])
