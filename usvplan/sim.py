@@ -216,68 +216,69 @@ def simulate(
     each leg.
     """
     legs = list(plan.legs)
-    records: list[LegRecord] = []
     # The reachable span of every lane, on the lane's own line.
-    spans: dict[int, tuple[XY, XY] | None] = {}
-    for k, leg in enumerate(legs):
-        if leg.kind == "lane":
-            spans[k] = _reachable_span(sw, leg.start, leg.end)
-    first_lane = next((k for k in spans if spans[k] is not None), None)
-    if first_lane is None:
-        raise PlanningError("no lane of the pattern lies in water the vehicle can reach")
-    start: XY
-    if legs[0].kind != "lane" and _in_reachable(sw, legs[0].start):
-        start = legs[0].start
-    else:
-        span = spans[first_lane]
-        assert span is not None
-        start = span[0]
+    spans: dict[int, tuple[XY, XY] | None] = {k: _reachable_span(sw, leg.start, leg.end) for k, leg in enumerate(legs) if leg.kind == "lane"}
+    start = _start_of(sw, legs, spans)
+    voyage = _Voyage(sw, avoider, [start], [], [])
+    records: list[LegRecord] = []
     pos = start
-    path: list[XY] = [pos]
-    bypass_spans: list[tuple[int, int]] = []
-    events: list[BypassEvent] = []
     for k, leg in enumerate(legs):
         if progress is not None:
             progress(k, len(legs))
-        if leg.kind == "lane":
-            span = spans[k]
-            if span is None:
-                records.append(LegRecord(k, "lane", leg.lane, "skipped", "no part of the lane is in water the vehicle can reach"))
-                continue
-            a, b = span
-            lane_line = MLine(a, b)
-            on_lane = abs(lane_line.side(pos)) < 1e-6 * sw.grid.spec.resolution + 1e-9 and 0.0 <= lane_line.t(pos) <= 1.0
-            if math.dist(pos, a) > 1e-6 and not on_lane:
-                # The previous transit could not end on the lane: get there first.
-                status, pos = _sail(sw, avoider, MLine(pos, a), pos, k, None, path, bypass_spans, events, bearing_deg(a, b))
-                if status is not None:
-                    records.append(LegRecord(k, "lane", leg.lane, "stopped", status))
-                    continue
-            nxt = _transit_target(legs, spans, k + 1) if k + 1 < len(legs) else None
-            status, pos = _sail(
-                sw, avoider, lane_line, pos, k, leg.lane, path, bypass_spans, events, None if nxt is None else bearing_deg(b, nxt)
-            )
-            partial = math.dist(a, leg.start) > 1e-6 or math.dist(b, leg.end) > 1e-6
-            if status is not None:
-                records.append(LegRecord(k, "lane", leg.lane, "stopped", status))
-            elif partial:
-                records.append(LegRecord(k, "lane", leg.lane, "partial", "part of the lane is in water the vehicle cannot reach"))
-            else:
-                records.append(LegRecord(k, "lane", leg.lane, "sailed"))
-        else:
-            target = _leg_target(sw, legs, spans, k)
-            if target is None:
-                records.append(LegRecord(k, leg.kind, None, "skipped", "no reachable lane follows"))
-                continue
-            nxt_lane = next((j for j in range(k + 1, len(legs)) if legs[j].kind == "lane" and spans.get(j) is not None), None)
-            lane_bearing = None
-            if nxt_lane is not None:
-                span2 = spans[nxt_lane]
-                assert span2 is not None
-                lane_bearing = bearing_deg(span2[0], span2[1])
-            status, pos = _sail(sw, avoider, MLine(pos, target), pos, k, leg.lane, path, bypass_spans, events, lane_bearing)
-            records.append(LegRecord(k, leg.kind, leg.lane, "sailed" if status is None else "stopped", status))
-    return SimResult(path=path, bypass_spans=bypass_spans, bypasses=events, legs=records, start=start)
+        record, pos = (_sail_lane if leg.kind == "lane" else _sail_other)(voyage, legs, spans, k, pos)
+        records.append(record)
+    return SimResult(path=voyage.path, bypass_spans=voyage.bypass_spans, bypasses=voyage.events, legs=records, start=start)
+
+
+def _start_of(sw: SimWorld, legs: list[Leg], spans: dict[int, tuple[XY, XY] | None]) -> XY:
+    """Where the vehicle starts: the first leg's start if it is a transit from reachable water, else the first lane's."""
+    first_lane = next((k for k in spans if spans[k] is not None), None)
+    if first_lane is None:
+        raise PlanningError("no lane of the pattern lies in water the vehicle can reach")
+    if legs[0].kind != "lane" and _in_reachable(sw, legs[0].start):
+        return legs[0].start
+    span = spans[first_lane]
+    assert span is not None
+    return span[0]
+
+
+def _sail_lane(voyage: _Voyage, legs: list[Leg], spans: dict[int, tuple[XY, XY] | None], k: int, pos: XY) -> tuple[LegRecord, XY]:
+    """Sail lane ``k`` from ``pos`` (getting onto it first where the transit before could not): its record, and where the vehicle is."""
+    leg = legs[k]
+    span = spans[k]
+    if span is None:
+        return LegRecord(k, "lane", leg.lane, "skipped", "no part of the lane is in water the vehicle can reach"), pos
+    a, b = span
+    lane_line = MLine(a, b)
+    on_lane = abs(lane_line.side(pos)) < 1e-6 * voyage.sw.grid.spec.resolution + 1e-9 and 0.0 <= lane_line.t(pos) <= 1.0
+    if math.dist(pos, a) > 1e-6 and not on_lane:
+        # The previous transit could not end on the lane: get there first.
+        status, pos = voyage.sail(MLine(pos, a), pos, k, None, bearing_deg(a, b))
+        if status is not None:
+            return LegRecord(k, "lane", leg.lane, "stopped", status), pos
+    nxt = _transit_target(legs, spans, k + 1) if k + 1 < len(legs) else None
+    status, pos = voyage.sail(lane_line, pos, k, leg.lane, None if nxt is None else bearing_deg(b, nxt))
+    if status is not None:
+        return LegRecord(k, "lane", leg.lane, "stopped", status), pos
+    if math.dist(a, leg.start) > 1e-6 or math.dist(b, leg.end) > 1e-6:
+        return LegRecord(k, "lane", leg.lane, "partial", "part of the lane is in water the vehicle cannot reach"), pos
+    return LegRecord(k, "lane", leg.lane, "sailed"), pos
+
+
+def _sail_other(voyage: _Voyage, legs: list[Leg], spans: dict[int, tuple[XY, XY] | None], k: int, pos: XY) -> tuple[LegRecord, XY]:
+    """Sail leg ``k`` (a turn, transit, detour or fill) from ``pos``: its record, and where the vehicle is."""
+    leg = legs[k]
+    target = _leg_target(voyage.sw, legs, spans, k)
+    if target is None:
+        return LegRecord(k, leg.kind, None, "skipped", "no reachable lane follows"), pos
+    nxt_lane = next((j for j in range(k + 1, len(legs)) if legs[j].kind == "lane" and spans.get(j) is not None), None)
+    lane_bearing = None
+    if nxt_lane is not None:
+        span = spans[nxt_lane]
+        assert span is not None
+        lane_bearing = bearing_deg(span[0], span[1])
+    status, pos = voyage.sail(MLine(pos, target), pos, k, leg.lane, lane_bearing)
+    return LegRecord(k, leg.kind, leg.lane, "sailed" if status is None else "stopped", status), pos
 
 
 def _leg_target(sw: SimWorld, legs: list[Leg], spans: dict[int, tuple[XY, XY] | None], k: int) -> XY | None:
@@ -307,60 +308,77 @@ def _transit_target(legs: list[Leg], spans: dict[int, tuple[XY, XY] | None], k: 
     return None
 
 
-def _sail(
-    sw: SimWorld,
-    avoider: Avoider,
-    mline: MLine,
-    pos: XY,
-    leg: int,
-    lane: int | None,
-    path: list[XY],
-    bypass_spans: list[tuple[int, int]],
-    events: list[BypassEvent],
-    next_bearing_deg: float | None = None,
-) -> tuple[str | None, XY]:
-    """Sail one M-line from ``pos``; return (why it stopped, or None; where it is).
+@dataclass(frozen=True, eq=False)
+class _Voyage:
+    """The vehicle under way: what it sails on and with, and what it has sailed so far (appended to as it goes).
 
-    ``next_bearing_deg`` is the heading of the leg after this one, for an
-    avoider that rejoins the track at the goal.
+    Attributes
+    ----------
+    sw, avoider
+        The world it sails on and what goes round obstacles.
+    path, bypass_spans, events
+        As in :class:`SimResult`.
     """
-    if mline.length < 1e-9:
-        return None, pos
-    cur = pos
-    for _ in range(int(mline.length / (0.5 * sw.grid.spec.resolution)) + 8):
-        try:
-            if not sw.grid.free_at(*cur):
-                raise SimulationFault("the vehicle found itself in a blocked cell")
-            hit = first_block(sw.grid, mline, cur, leg)
-        except SimulationFault as fault:
-            # Recorded as the leg's outcome, so one fault does not lose the whole plan.
-            return f"{fault} (a simulation fault: please report it)", cur
-        if hit is None:
-            path.append(mline.b)
-            return None, mline.b
+
+    sw: SimWorld
+    avoider: Avoider
+    path: list[XY]
+    bypass_spans: list[tuple[int, int]]
+    events: list[BypassEvent]
+
+    def sail(self, mline: MLine, pos: XY, leg: int, lane: int | None, next_bearing_deg: float | None = None) -> tuple[str | None, XY]:
+        """Sail one M-line from ``pos``; return (why it stopped, or None; where it is).
+
+        ``next_bearing_deg`` is the heading of the leg after this one, for an
+        avoider that rejoins the track at the goal.
+        """
+        sw, path = self.sw, self.path
+        if mline.length < 1e-9:
+            return None, pos
+        cur = pos
+        for _ in range(int(mline.length / (0.5 * sw.grid.spec.resolution)) + 8):
+            try:
+                if not sw.grid.free_at(*cur):
+                    raise SimulationFault("the vehicle found itself in a blocked cell")
+                hit = first_block(sw.grid, mline, cur, leg)
+            except SimulationFault as fault:
+                # Recorded as the leg's outcome, so one fault does not lose the whole plan.
+                return f"{fault} (a simulation fault: please report it)", cur
+            if hit is None:
+                path.append(mline.b)
+                return None, mline.b
+            bp = self._go_round(hit, mline, leg, lane, next_bearing_deg)
+            if bp.outcome != "left" or bp.resume_at is None:
+                return _STOPPED.get(bp.outcome, bp.outcome), path[-1]
+            resume = bp.resume_at
+            if math.dist(resume, mline.b) > 1e-9 and abs(mline.side(resume)) > 1e-6 * sw.grid.spec.resolution + 1e-9:
+                # Resumed off this M-line (on the next leg): this one is done.
+                return None, resume
+            cur = resume
+        return "no progress along the M-line", cur
+
+    def _go_round(self, hit: Hit, mline: MLine, leg: int, lane: int | None, next_bearing_deg: float | None) -> Bypass:
+        """Hand the obstacle hit on ``mline`` to the avoider and log its way round."""
+        path = self.path
         # The last point before the hit that is not the hit itself (nudges are micrometres).
         prev = next((q for q in reversed(path) if math.dist(q, hit.point) > 1e-3), None)
         heading = bearing_deg(prev, hit.point) if prev is not None else mline.bearing_deg
-        hit = dataclasses.replace(hit, t_exit=_exit_t(sw, mline, hit), next_bearing_deg=next_bearing_deg, heading_deg=heading)
+        hit = dataclasses.replace(hit, t_exit=_exit_t(self.sw, mline, hit), next_bearing_deg=next_bearing_deg, heading_deg=heading)
         path.append(hit.point)
         first = len(path) - 1
-        bp = avoider.bypass(hit, sw.grid, sw.budget_for(hit.blocked))
+        bp = self.avoider.bypass(hit, self.sw.grid, self.sw.budget_for(hit.blocked))
         path.extend(bp.path[1:])
-        bypass_spans.append((first, len(path) - 1))
-        events.append(BypassEvent(leg=leg, lane=lane, hit=hit.point, bypass=bp, bypass_bearing_deg=mline.bearing_deg))
-        if bp.outcome != "left" or bp.resume_at is None:
-            return {
-                "unreachable": "went right round the obstacle without finding the way on: the goal is cut off",
-                "budget": "stopped by the step budget going round an obstacle",
-                "trapped": "trapped: no free cell around the vehicle",
-            }.get(bp.outcome, bp.outcome), path[-1]
-        resume = bp.resume_at
-        assert resume is not None
-        if math.dist(resume, mline.b) > 1e-9 and abs(mline.side(resume)) > 1e-6 * sw.grid.spec.resolution + 1e-9:
-            # Resumed off this M-line (on the next leg): this one is done.
-            return None, resume
-        cur = resume
-    return "no progress along the M-line", cur
+        self.bypass_spans.append((first, len(path) - 1))
+        self.events.append(BypassEvent(leg=leg, lane=lane, hit=hit.point, bypass=bp, bypass_bearing_deg=mline.bearing_deg))
+        return bp
+
+
+#: Why a leg stopped, by the avoider's outcome.
+_STOPPED = {
+    "unreachable": "went right round the obstacle without finding the way on: the goal is cut off",
+    "budget": "stopped by the step budget going round an obstacle",
+    "trapped": "trapped: no free cell around the vehicle",
+}
 
 
 def sail_on(sim: SimResult, sw: SimWorld, avoider: Avoider, targets: list[XY]) -> SimResult:
@@ -370,16 +388,14 @@ def sail_on(sim: SimResult, sw: SimWorld, avoider: Avoider, targets: list[XY]) -
     gone round by ``avoider`` as on the pattern. Targets the vehicle cannot
     reach are skipped.
     """
-    path = list(sim.path)
-    spans = list(sim.bypass_spans)
-    events = list(sim.bypasses)
+    voyage = _Voyage(sw, avoider, list(sim.path), list(sim.bypass_spans), list(sim.bypasses))
     records = list(sim.legs)
-    pos = path[-1]
+    pos = voyage.path[-1]
     base = len(records)
     for k, target in enumerate(targets):
         if not _in_reachable(sw, target):
             records.append(LegRecord(base + k, "transit", None, "skipped", "gap-filling point out of reach"))
             continue
-        status, pos = _sail(sw, avoider, MLine(pos, target), pos, base + k, None, path, spans, events)
+        status, pos = voyage.sail(MLine(pos, target), pos, base + k, None)
         records.append(LegRecord(base + k, "transit", None, "sailed" if status is None else "stopped", status))
-    return SimResult(path=path, bypass_spans=spans, bypasses=events, legs=records, start=sim.start)
+    return SimResult(path=voyage.path, bypass_spans=voyage.bypass_spans, bypasses=voyage.events, legs=records, start=sim.start)
