@@ -286,6 +286,12 @@ def test_a_river_narrower_than_a_u_turn_is_searched_in_one_pass_through_it(tiny_
     assert launched.route[-1][0] < 0.0 or launched.route[-1][0] > 1000.0
     assert not through.turns_back(launched.route)
     assert 40.0 < launched.coverage.percent < 80.0
+    # A wreck across the river that no chart shows cuts it: the water beyond is out of reach, and the report says why.
+    wreck = shapely.Point(500.0, 150.0).buffer(45.0)
+    cut = plan_mission(world, AREA, MissionParams(sweep=PARAMS, turn_radius_m=RIVER_TURN_R), unknown=wreck)
+    assert cut.plan.one_pass and cut.coverage.out_of_reach_m2 > 0.2 * m.coverage.reachable_water_m2
+    assert any("cut off by obstacles on no chart (--unknown)" in w for w in mission_warnings(cut))
+    assert not any("on no chart" in w for w in mission_warnings(m))
 
 
 def test_a_river_with_room_to_turn_in_one_pool_only_is_searched_in_one_pass_too(tiny_world, monkeypatch: pytest.MonkeyPatch) -> None:  # type: ignore[no-untyped-def]

@@ -461,10 +461,12 @@ def _coverage_warnings(m: Mission) -> list[str]:
                    f"in {cov.missed_count_all} piece(s): {cov.missed_count} patch(es) of {cov.min_missed_m2 / 1e6:.3f} km2 or more "
                    f"drawn on the map, the largest {cov.missed_largest_m2 / 1e6:.3f} km2{_narrow_note(m)}")
     water = cov.reachable_water_m2 + cov.unreachable_water_m2 + cov.out_of_reach_m2
+    # Water beyond what only the sensor sees is out of reach too (the simulation knows the true world).
+    unseen = ", or cut off by obstacles on no chart (--unknown)" if not m.unknown.is_empty else ""
     for figure, what in (
         (cov.unreachable_water_m2, "is cut off from the area's sea on the chart(s) and not searched"),
         (cov.out_of_reach_m2, "is out of the vehicle's reach at this safety distance (beyond channels narrower "
-                              "than twice it) and not searched"),
+                              f"than twice it{unseen}) and not searched"),
     ):
         if water > 0 and figure > 0.01 * water:
             out.append(f"{figure / 1e6:.3f} km2 ({100 * figure / water:.1f} %) of the area's water {what}")
