@@ -412,7 +412,9 @@ def test_a_river_too_narrow_to_turn_in_is_planned_as_one_pass_and_the_report_say
     assert rep["cells"]["one_pass"] is True and rep["coverage"]["percent"] >= 99.0
     assert rep["safety"]["min_clearance_m"] >= 20.0
     warned = [w for w in rep["warnings"] if "one pass through the area" in w]
-    assert len(warned) == 1 and warned[0] in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert len(warned) == 1 and warned[0] in err
+    assert re.search(r"usvplan: one pass of \d+ legs, S 283 m, course", err)
     assert warned[0] in (out / "report.md").read_text()
     # In at one edge of the area, out at the other: the route's ends lie outside it, on either side.
     route = utm(of_kind(features(out / "route.geojson"), "route")[0]["geometry"]["coordinates"])

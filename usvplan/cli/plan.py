@@ -311,9 +311,10 @@ def check_percent(value: float | None) -> None:
 def _summary(m: Mission, targets: dict[str, Path], report: Report, folder: Path | None, say: Messages) -> None:
     mt = m.metrics
     cov = m.coverage
+    pattern = (f"one pass of {len(m.plan.lanes)} legs, S {m.plan.spacing_m:g} m" if m.plan.one_pass
+               else f"{len(m.plan.sailed_lanes)} of {len(m.plan.lanes)} lanes, S {m.plan.spacing_m:g} m")
     say.info(
-        f"{len(m.plan.sailed_lanes)} of {len(m.plan.lanes)} lanes, S {m.plan.spacing_m:g} m, "
-        f"course {m.plan.bearing_deg:.1f} deg true; route {mt.length_m / 1000.0:.2f} km ({m_to_nm(mt.length_m):.1f} NM), "
+        f"{pattern}, course {m.plan.bearing_deg:.1f} deg true; route {mt.length_m / 1000.0:.2f} km ({m_to_nm(mt.length_m):.1f} NM), "
         f"{mt.duration_s / 3600.0:.2f} h at {m.params.vehicle.speed_kn:g} kn; "
         f"{mt.hit_points} obstacles met, bypasses {mt.bypass_length_m / 1000.0:.2f} km; "
         f"min clearance {mt.clearance.min_m:.1f} m; coverage {cov.percent:.2f} % of "
