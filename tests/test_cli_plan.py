@@ -415,7 +415,8 @@ def test_a_river_too_narrow_to_turn_in_is_planned_as_one_pass_and_the_report_say
     err = capsys.readouterr().err
     assert len(warned) == 1 and warned[0] in err
     assert re.search(r"usvplan: one pass of \d+ legs, S 283 m, course", err)
-    assert warned[0] in (out / "report.md").read_text()
+    md = (out / "report.md").read_text()
+    assert warned[0] in md and "| Pattern | one pass through water too narrow to turn back in:" in md
     # In at one edge of the area, out at the other: the route's ends lie outside it, on either side.
     route = utm(of_kind(features(out / "route.geojson"), "route")[0]["geometry"]["coordinates"])
     xs = sorted((route[0, 0], route[-1, 0]))

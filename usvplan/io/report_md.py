@@ -91,7 +91,12 @@ def _search(r: Report) -> list[str]:
     if r.inputs.unknown:
         lines.append(f"| Unknown obstacles (sensor only) | {os.path.basename(r.inputs.unknown)} |")
     c = r.cells
-    if c.layout == "cells":
+    if c.one_pass:
+        pattern = (
+            f"one pass through water too narrow to turn back in: {lanes.sailed} legs, never turning back, "
+            f"searching {p.spacing_m:g} m wide ({(p.spacing_m or 0.0) / NM_M:.3f} NM), first course {p.angle_deg:.1f}° true"
+        )
+    elif c.layout == "cells":
         pattern = (
             f"parallel track laid on the chart: {lanes.sailed} lanes in {c.count} boustrophedon blocks, "
             f"spacing {p.spacing_m:g} m ({(p.spacing_m or 0.0) / NM_M:.3f} NM), first course {p.angle_deg:.1f}° true"
