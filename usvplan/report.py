@@ -399,7 +399,8 @@ def mission_warnings(m: Mission) -> tuple[str, ...]:
         if r.status in ("skipped", "stopped", "partial"):
             what = f"lane {r.lane}" if r.lane is not None else f"{r.kind} leg {r.index}"
             out.append(f"{what} {r.status}: {r.reason}")
-    out += _one_pass_warnings(m) + _clearance_warnings(m) + _turn_warnings(m) + _sailed_warnings(m) + _coverage_warnings(m) + _start_warnings(m)
+    for kind in (_one_pass_warnings, _clearance_warnings, _turn_warnings, _sailed_warnings, _coverage_warnings, _start_warnings):
+        out += kind(m)
     return tuple(out)
 
 

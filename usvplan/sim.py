@@ -217,7 +217,9 @@ def simulate(
     """
     legs = list(plan.legs)
     # The reachable span of every lane, on the lane's own line.
-    spans: dict[int, tuple[XY, XY] | None] = {k: _reachable_span(sw, leg.start, leg.end) for k, leg in enumerate(legs) if leg.kind == "lane"}
+    spans: dict[int, tuple[XY, XY] | None] = {
+        k: _reachable_span(sw, leg.start, leg.end) for k, leg in enumerate(legs) if leg.kind == "lane"
+    }
     start = _start_of(sw, legs, spans)
     voyage = _Voyage(sw, avoider, [start], [], [])
     records: list[LegRecord] = []

@@ -130,7 +130,8 @@ def cell_layout(
     target = near_within(world.navigable, world.searchable, radius, world.spec.resolution) if gaps else world.searchable
     # Where the vehicle can turn back: lanes end, and gap points lie, only there.
     turn = turnable(world.navigable, params.turn_radius_m, world.spec.resolution) if params.turn_radius_m is not None else None
-    reach = _Reach(target, turn, near_within(turn, target, radius, world.spec.resolution) if turn is not None else None, params.turn_radius_m)
+    aim = near_within(turn, target, radius, world.spec.resolution) if turn is not None else None
+    reach = _Reach(target, turn, aim, params.turn_radius_m)
     tasks = [
         functools.partial(_lay, world, frame, lines, finder, start, radius, reach, params.spacing_m, tour, gaps)
         for frame, lines in _directions(area, world, params, finder, turn)
@@ -437,7 +438,9 @@ def _order(pieces: list[_Piece], finder: PathFinder, start: XY | None) -> tuple[
     return list(found.order), float(found.cost) if math.isfinite(found.cost) else None
 
 
-def _parts(pieces: list[_Piece], order: list[tuple[int, int]], finder: PathFinder, start: XY | None, cut_m: float | None = None) -> list[Part]:
+def _parts(
+    pieces: list[_Piece], order: list[tuple[int, int]], finder: PathFinder, start: XY | None, cut_m: float | None = None
+) -> list[Part]:
     """The tour as route parts: lanes and gap points, joined by the shortest ways through the water
     (lanes cut back where a way turns back along them: :func:`_cut_turn_backs`)."""
     parts: list[Part] = []
