@@ -190,9 +190,10 @@ class SweepPlan:
         turning radius: :attr:`SweepParams.turn_radius_m`), square metres:
         the route searches it only where it passes through.
     one_pass
-        Laid for a vehicle that can turn back nowhere in the navigable
-        water (everywhere narrower than its U-turn): one pass through the
-        area that never turns back, ending at its far side.
+        Laid as one pass through the area that never turns back, ending at
+        its far side: for a vehicle that can turn back nowhere in the
+        navigable water (everywhere narrower than its U-turn), or in too
+        few places for lanes to search as much (:mod:`usvplan.sweep.through`).
     """
 
     lanes: tuple[Lane, ...]

@@ -194,8 +194,6 @@ def _plan_of(best: _Laid, world: GridWorld, reach: _Reach, params: SweepParams, 
 def _one_pass_plan(one: Pass, params: SweepParams) -> SweepPlan:
     """The plan of one pass: each straight leg a lane (:mod:`usvplan.sweep.through`)."""
     way = one.way
-    step = np.hypot(*np.diff(way, axis=0).T)
-    way = np.vstack([way[:1], way[1:][step > 1e-6]])
     lanes, legs = [], []
     for k, (a, b) in enumerate(zip(way[:-1], way[1:]), start=1):
         pa, pb = (float(a[0]), float(a[1])), (float(b[0]), float(b[1]))

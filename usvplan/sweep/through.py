@@ -13,7 +13,6 @@ most of the water. Each straight leg of the way is a lane of the plan.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from itertools import combinations
 
@@ -23,6 +22,7 @@ from scipy import ndimage
 from usvplan.coverage import searched_mask
 from usvplan.geometry import XY, Mask, Points, length
 from usvplan.grid.paths import PathFinder, simplify_clear
+from usvplan.metrics import course_changes_deg
 from usvplan.smooth import REVERSAL_DEG
 from usvplan.world import GridWorld
 
@@ -37,7 +37,7 @@ class Pass:
     Attributes
     ----------
     way
-        Its points, metres (local CRS).
+        Its points, metres (local CRS), no two consecutive ones the same.
     searched_pct
         The share of the water to search within its footprint, percent.
     """
@@ -71,7 +71,7 @@ def through_pass(world: GridWorld, finder: PathFinder, target: Mask, radius_m: f
         if way is None:
             continue
         # Fewer, longer legs (lanes), still clear: the finder's way keeps bends of half a cell.
-        way = simplify_clear(way, world.spec.resolution, finder.grid)
+        way = distinct(simplify_clear(way, world.spec.resolution, finder.grid))
         if turns_back(way):
             continue
         # The most water searched, then the shortest.
@@ -95,8 +95,11 @@ def openings(world: GridWorld) -> list[XY]:
         return []
     sizes = np.bincount(labels.ravel(), minlength=n + 1)[1:]
     out: list[XY] = []
+    boxes = ndimage.find_objects(labels)
     for k in np.argsort(-sizes, kind="stable")[:MAX_OPENINGS]:
-        rows, cols = np.nonzero(labels == k + 1)
+        box = boxes[k]
+        rows, cols = np.nonzero(labels[box] == k + 1)
+        rows, cols = rows + box[0].start, cols + box[1].start
         # The crossing's middle cell: the one nearest its centroid.
         i = int(np.argmin((rows - rows.mean()) ** 2 + (cols - cols.mean()) ** 2))
         x, y = world.spec.xy(rows[i], cols[i])
@@ -106,8 +109,10 @@ def openings(world: GridWorld) -> list[XY]:
 
 def turns_back(way: Points) -> bool:
     """Whether ``way`` turns back anywhere (a corner the smoother would make a U-turn: :data:`usvplan.smooth.REVERSAL_DEG` or more)."""
-    d = np.diff(way, axis=0)
-    d = d[np.hypot(d[:, 0], d[:, 1]) > 1e-6]
-    heading = np.arctan2(d[:, 1], d[:, 0])
-    turn = np.abs((np.diff(heading) + np.pi) % (2.0 * np.pi) - np.pi)
-    return bool((turn >= math.radians(REVERSAL_DEG) - 1e-9).any())
+    return bool((course_changes_deg(distinct(way)) >= REVERSAL_DEG - 1e-9).any())
+
+
+def distinct(way: Points) -> Points:
+    """``way`` without the points that repeat the one before (a leg of no length has no course)."""
+    step = np.hypot(*np.diff(way, axis=0).T)
+    return np.vstack([way[:1], way[1:][step > 1e-6]])
