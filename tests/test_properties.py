@@ -197,3 +197,14 @@ def _check_lanes_sailed(m, world, planner, obstacle, safe) -> None:  # type: ign
             # Within two and a half cells: the improved vehicle turns back onto
             # the lane along a chord, which can pass a couple of metres off it.
             assert track.distance(Point(p)) <= RES * 2.5, f"{planner}: lane {leg.lane} point {p} not sailed"
+
+
+def test_a_way_round_that_finds_no_leave_point_keeps_to_the_turn_rate() -> None:
+    # Found by test_planner_invariants in CI: two unknown obstacles on the first lane beside an islet (three
+    # copies of it), whole-area lanes. Mode 3 could not close its loop, mode 1 went right round without a leave
+    # point, and that way was sailed as followed, with 13 turns over 90 degrees and 4 reported.
+    islet = blob(30.0, 30.0, 3.0, 0)
+    unknown = [Point(40.0, 20.0).buffer(2.0), Point(57.0, 20.0).buffer(2.0)]
+    _, m = _mission([islet, islet, islet], unknown, "improved", "lanes")
+    assert any(e.bypass.outcome == "unreachable" for e in m.sim.bypasses)
+    _check_forward(m)

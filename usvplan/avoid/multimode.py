@@ -110,8 +110,10 @@ class MultiMode:
             path.append(way.leave)
         resume: XY | None = None
         violations = 0
-        if self.forward and way.leave is not None:
-            path, resume = self._onto_track(path, grid, hit, way.leave)
+        if self.forward:
+            # A way round that finds no leave point is sailed too: it keeps to the turn rate like any other.
+            if way.leave is not None:
+                path, resume = self._onto_track(path, grid, hit, way.leave)
             arriving = hit.heading_deg if hit.heading_deg is not None else hit.mline.bearing_deg
             path, violations = forward_only(path, grid, arriving, self.window_m(grid), self.ctx.turn_radius_m)
             if violations:
