@@ -154,18 +154,36 @@ def test_the_same_inputs_give_the_same_bytes(base: list[str], tmp_path: Path) ->
     assert a == b
 
 
+def _wait_until_it_catches(pid: int, sig: signal.Signals, timeout_s: float = 60.0) -> None:
+    """Return once process ``pid`` has a handler for ``sig`` (Linux /proc), or skip."""
+    status = Path(f"/proc/{pid}/status")
+    if not status.exists():
+        pytest.skip("no /proc to see when the handler is installed")
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if not status.exists():
+            return  # it has ended already: the caller sees how
+        caught = next((line for line in status.read_text().splitlines() if line.startswith("SigCgt:")), "")
+        if caught and int(caught.split()[1], 16) >> (sig - 1) & 1:
+            return
+        time.sleep(0.02)
+    pytest.fail(f"the plan did not install its {sig.name} handler within {timeout_s} s")
+
+
 def test_sigterm_keeps_the_earlier_outputs_and_exits_143(base: list[str], tmp_path: Path) -> None:
     out = tmp_path / "out"
     assert main(base + ["--out", str(out), "-q"]) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    # The whole sample bay at 5 m cells (2.5 M) takes long enough to be stopped part-way: at the
-    # default cells it can now be done in under 5 s, and a signal in the interpreter's exit, after
-    # the plan has restored the default handler, kills it as it would any process.
+    # The whole sample bay at 5 m cells (2.5 M) takes seconds to plan. A fixed wait raced both ends:
+    # before the CLI installs its handler (imports) and after it restores the default one (the
+    # interpreter's exit, on a fast machine), SIGTERM kills as it would any process. So the signal is
+    # sent just after the handler is seen in the kernel's record of caught signals.
     whole = [str(ROOT / "sample_data/dalian/dalian_bay_search.geojson"), *base[2:], "-r", "5"]
     proc = subprocess.Popen([sys.executable, "-m", "usvplan", "plan", *whole, "--out", str(out), "--overwrite", "-q"],
                             stderr=subprocess.PIPE, text=True, env=env)
-    time.sleep(5.0)
+    _wait_until_it_catches(proc.pid, signal.SIGTERM)
+    time.sleep(0.5)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
     if proc.returncode == 0:
