@@ -164,6 +164,10 @@ def test_the_default_plan_on_generated_worlds(world_def) -> None:  # type: ignor
             assert f"lane {lane.number} skipped" in said
     # Water the route misses, in patches drawn on the map, is a shortfall the report warns of.
     assert (m.coverage.missed_count > 0) == ("not searched by the route" in said)
+    # So is water left out of reach or cut off, from the size of the least patch drawn.
+    least = m.coverage.min_missed_m2
+    assert (m.coverage.out_of_reach_m2 >= least) == ("out of the vehicle's reach" in said)
+    assert (m.coverage.unreachable_water_m2 >= least) == ("cut off from the area's sea" in said)
     # The safety distance, on the true geometry.
     everything = shapely.union_all(land + unknown) if land or unknown else GeometryCollection()
     if not everything.is_empty:
@@ -173,3 +177,18 @@ def test_the_default_plan_on_generated_worlds(world_def) -> None:  # type: ignor
         # The pocket's water (less what the footprint reaches from the channel's mouth) is out of reach, not missed.
         assert m.coverage.out_of_reach_m2 + m.coverage.unreachable_water_m2 >= 0.5 * pocket.area
     _check_coverage(world, m)
+
+
+def test_a_pocket_of_under_one_percent_of_the_water_left_out_is_warned_of() -> None:
+    # 20 x 20 m of water behind a channel 2 m wide: under 1 % of the area's water (the old threshold),
+    # over the least patch the coverage draws, and beyond the footprint from the channel's mouth.
+    pocket = box(190, 90, 210, 110)
+    land = box(170, 60, 230, 130).difference(pocket).difference(box(199, 59, 201, 91))
+    _, m = _plan([land], [])
+    cov = m.coverage
+    left = cov.out_of_reach_m2 + cov.unreachable_water_m2
+    water = cov.reachable_water_m2 + left
+    assert 0.8 * pocket.area <= left < 0.01 * water
+    said = " | ".join(mission_warnings(m))
+    assert ("out of the vehicle's reach" in said) or ("cut off from the area's sea" in said)
+    assert f"{left / 1e6:.3f} km2" in said
