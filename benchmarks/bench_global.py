@@ -49,6 +49,11 @@ WORLDS: dict[str, tuple[Path, Path | str, list[str]]] = {
     "maalaea-enc": (ROOT / "sample_data/areas/maalaea_bay_area.geojson", SHARED / "enc/US4HA23M/US4HA23M.000", ["-r", "10", "--min-depth", "2"]),
     # The same water on NOAA's raster sheet 19350 (BSB, georeferenced by GCPs only).
     "maalaea-rnc": (ROOT / "sample_data/areas/maalaea_bay_area.geojson", SHARED / "rnc/noaa_19350/19350_1.KAP", ["-r", "10"]),
+    # Held out, drawn at stop 25 after every constant was set: areas alone, on the built-in coastline.
+    **{
+        f"builtin-{path.stem}": (path, "builtin:gshhg", ["-r", "20", "--safety", "20"])
+        for path in sorted((ROOT / "tests/data/builtin_worlds").glob("*.geojson"))
+    },
     "dalian-region": (ROOT / "sample_data/dalian/dalian_region_box.geojson", ROOT / "sample_data/dalian/dalian_gshhs_f_land.geojson", ["-r", "10"]),
     # The same box on the built-in coastline, which shows the way round the peninsula's tip.
     "dalian-region-builtin": (ROOT / "sample_data/dalian/dalian_region_box.geojson", "builtin:gshhg", ["-r", "10"]),

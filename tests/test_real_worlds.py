@@ -3,10 +3,14 @@
 The worlds are in ``tests/data/worlds`` (source and licence in its README):
 ``cyclades``, an open archipelago, and ``turku``, an archipelago of skerries,
 were drawn after the layout's constants were set and never used to set
-one. Each is planned as ``usvplan plan`` plans it (S = 283 m, 20 m cells,
-safety 20 m), and what the report says is recomputed here from the land
-polygons as read from the file: clearance as a vector distance, coverage as
-the water inside the route's search band.
+one; ``builtin-ha-long`` (Ha Long Bay's karst islets, from
+``tests/data/builtin_worlds``) was drawn later still and is planned on the
+built-in coastline. Each is planned as ``usvplan plan`` plans it (S =
+283 m, 20 m cells, safety 20 m), and what the report says is recomputed
+here from the land polygons as read from the file (for the built-in
+coastline, from ``roaring-landmask``'s own copy, not the plan's cache):
+clearance as a vector distance, coverage as the water inside the route's
+search band.
 """
 
 from __future__ import annotations
@@ -28,11 +32,36 @@ from usvplan.report import mission_warnings
 from usvplan.sweep import SweepParams
 
 WORLDS = Path(__file__).resolve().parent / "data" / "worlds"
+BUILTIN = Path(__file__).resolve().parent / "data" / "builtin_worlds"
 S = 283.0
 SAFETY = 20.0
 
 #: Issue 9's bound on route length over A/S for each world's kind.
-BOUND = {"cyclades": 1.15, "turku": 1.9}
+BOUND = {"cyclades": 1.15, "turku": 1.9, "builtin-ha-long": 1.15}
+#: Where the plan is over that bound today (A/S ratio measured at stop 25): the test is then an
+#: expected failure, strict, so that it says so when the bound is met.
+OVER_BOUND = {"builtin-ha-long": 1.34}
+
+
+def _area_and_chart(name: str) -> tuple[Path, str]:
+    if name.startswith("builtin-"):
+        return BUILTIN / f"{name.removeprefix('builtin-')}.geojson", "builtin:gshhg"
+    return WORLDS / name / "area.geojson", str(WORLDS / name / "land.gpkg")
+
+
+def _land(name: str, loaded: LoadedWorld) -> BaseGeometry:
+    """The land as its source has it, in the plan's CRS: not the grid world's copy."""
+    if not name.startswith("builtin-"):
+        return shapely.union_all(gpd.read_file(WORLDS / name / "land.gpkg").to_crs(loaded.crs).geometry.values)
+    pytest.importorskip("roaring_landmask")
+    from roaring_landmask import LandmaskProvider, Shapes
+
+    parts = shapely.get_parts(shapely.from_wkb(Shapes.wkb(LandmaskProvider.Gshhg)))
+    x0, y0, x1, y1 = gpd.read_file(_area_and_chart(name)[0]).total_bounds
+    # Clipped well beyond the grid (0.1 degree): the continents are single polygons of millions of vertices.
+    clip = shapely.box(x0 - 0.1, y0 - 0.1, x1 + 0.1, y1 + 0.1)
+    near = shapely.intersection(parts[shapely.STRtree(parts).query(clip)], clip)
+    return shapely.union_all(gpd.GeoSeries(near, crs="EPSG:4326").to_crs(loaded.crs).values)
 
 
 @dataclass(frozen=True)
@@ -46,14 +75,10 @@ class Planned:
 @pytest.fixture(scope="module", params=sorted(BOUND))
 def planned(request: pytest.FixtureRequest) -> Planned:
     name = request.param
-    folder = WORLDS / name
-    loaded = load_world(
-        WorldRequest(area=str(folder / "area.geojson"), charts=(str(folder / "land.gpkg"),), grid=GridParams(20.0, 220.0), safety_m=SAFETY)
-    )
+    area, chart = _area_and_chart(name)
+    loaded = load_world(WorldRequest(area=str(area), charts=(chart,), grid=GridParams(20.0, 220.0), safety_m=SAFETY))
     mission = plan_mission(loaded.world, loaded.area_local, MissionParams(sweep=SweepParams(spacing_m=S)))
-    # The land as the file has it, in the plan's CRS: not the grid world's copy.
-    land = shapely.union_all(gpd.read_file(folder / "land.gpkg").to_crs(loaded.crs).geometry.values)
-    return Planned(name, loaded, mission, land)
+    return Planned(name, loaded, mission, _land(name, loaded))
 
 
 def test_the_route_keeps_the_safety_distance_from_the_files_land(planned: Planned) -> None:
@@ -82,7 +107,9 @@ def test_the_water_inside_the_search_band_is_what_the_report_says(planned: Plann
     assert covered == pytest.approx(m.coverage.covered_m2, abs=0.005 * water.area)
 
 
-def test_the_route_is_within_the_bound_for_its_kind(planned: Planned) -> None:
+def test_the_route_is_within_the_bound_for_its_kind(planned: Planned, request: pytest.FixtureRequest) -> None:
+    if planned.name in OVER_BOUND:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=f"{OVER_BOUND[planned.name]} A/S, over issue 9's {BOUND[planned.name]}"))
     m = planned.mission
     lower = m.coverage.reachable_water_m2 / S
     # The reachable water is the area's water: nothing called unreachable here.
