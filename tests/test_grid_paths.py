@@ -60,9 +60,12 @@ def test_the_graph_never_cuts_a_corner() -> None:
     assert d[4] == pytest.approx(2.0)  # round by (1,0), not across the corner
 
 
-def test_distances_agree_with_the_ways_and_never_beat_a_straight_line() -> None:
+@pytest.mark.parametrize("block_m", [None, 20.0, 40.0])
+def test_distances_agree_with_the_ways_and_never_beat_a_straight_line(block_m: float | None) -> None:
     g = wall_grid()
-    finder = PathFinder(g)
+    finder = PathFinder(g, distance_block_m=block_m)
+    # Blocks of the cells themselves (10 m), or of 2 and 4 cells a side.
+    assert finder.distance_coarse.factor == (1 if block_m is None else int(block_m // 10.0))
     rng = np.random.default_rng(3)
     pts = [(float(x), float(y)) for x, y in rng.uniform(50, 1950, (12, 2)) if g.free_at(float(x), float(y))]
     d = geodesic_distances(finder, pts)
@@ -78,9 +81,11 @@ def test_distances_agree_with_the_ways_and_never_beat_a_straight_line() -> None:
                 assert d[i, j] <= length(way) * 1.35 + 50.0
 
 
-def test_distances_are_finite_exactly_within_the_graphs_components() -> None:
+@pytest.mark.parametrize("block_m", [None, 20.0])
+def test_distances_are_finite_exactly_within_the_graphs_components(block_m: float | None) -> None:
     # Two basins touching only at a corner, and a random fragmented sea: a distance
-    # is finite exactly where the grid graph (no corner cutting) joins the two points.
+    # is finite exactly where the grid graph (no corner cutting) joins the two points,
+    # also on blocks of 2 cells, which close most of the fragmented sea's channels.
     rng = np.random.default_rng(11)
     corner = np.zeros((60, 60), dtype=bool)
     corner[2:30, 2:30] = True
@@ -95,7 +100,7 @@ def test_distances_are_finite_exactly_within_the_graphs_components() -> None:
         r, c = np.divmod(picks, cols)
         x, y = spec.xy(r, c)
         pts = [(float(a), float(b)) for a, b in zip(x, y)]
-        d = geodesic_distances(PathFinder(g), pts)
+        d = geodesic_distances(PathFinder(g, distance_block_m=block_m), pts)
         _, label = csgraph.connected_components(grid_graph(g.mask, 10.0), directed=False)
         joined = label[picks][:, None] == label[picks][None, :]
         assert np.array_equal(np.isfinite(d), joined)

@@ -120,11 +120,12 @@ class Coarse:
         return np.asarray(ir * self.free.shape[1] + ic).ravel()
 
     @classmethod
-    def of(cls, grid: FollowGrid) -> Coarse:
+    def of(cls, grid: FollowGrid, factor: int | None = None) -> Coarse:
+        """The blocks of ``factor`` cells a side (``None``: the fewest that keep to :data:`MAX_COARSE_CELLS` blocks)."""
         spec = grid.spec
         # Blocks only as big as the grid's size needs: a block of free cells
         # closes a channel narrower than two of it, and the fewer of those, the better.
-        f = max(1, int(math.ceil(math.sqrt(spec.cells / MAX_COARSE_CELLS))))
+        f = max(1, int(math.ceil(math.sqrt(spec.cells / MAX_COARSE_CELLS)))) if factor is None else factor
         rows, cols = -(-spec.rows // f), -(-spec.cols // f)
         padded = np.zeros((rows * f, cols * f), dtype=bool)
         padded[: spec.rows, : spec.cols] = grid.mask
@@ -155,10 +156,18 @@ class PathFinder:
     ----------
     grid
         The free cells (the navigable water, for the global plan).
+    distance_block_m
+        Blocks of :func:`geodesic_distances` may be this wide, metres
+        (``None``: those of the coarse grid). The layout passes the safety
+        distance: on 10 m cells with a safety of 20 m that quarters the
+        Dijkstra of each tour for the same routes to 0.3 %, where blocks
+        twice the cell on 20 m cells (40 m, twice the safety) closed sounds
+        and made the adriatic's route 18 % longer (``docs/benchmarks.md``).
     """
 
-    def __init__(self, grid: FollowGrid) -> None:
+    def __init__(self, grid: FollowGrid, distance_block_m: float | None = None) -> None:
         self.grid = grid
+        self.distance_block_m = distance_block_m
         self._coarse: Coarse | None = None
         # Ways already found, by their ends: a plan asks for the same ones again.
         self._found: dict[tuple[XY, XY, float | None], Points | None] = {}
@@ -169,6 +178,30 @@ class PathFinder:
         if self._coarse is None:
             self._coarse = Coarse.of(self.grid)
         return self._coarse
+
+    @functools.cached_property
+    def _pieces(self) -> npt.NDArray[np.int32]:
+        # The grid graph joins two free cells exactly where 4-neighbours do: a diagonal
+        # step is taken only where both cells beside it are free.
+        label, _ = ndimage.label(self.grid.mask)
+        return np.asarray(label, dtype=np.int32)
+
+    def pieces_of(self, points: list[XY]) -> npt.NDArray[np.int64]:
+        """The piece of connected free water each point lies in (0: not on a free cell)."""
+        g = self.grid
+        out = np.zeros(len(points), dtype=np.int64)
+        for k, p in enumerate(points):
+            if g.free_at(*p):
+                out[k] = self._pieces[g.rc(g.cell_of(*p))]
+        return out
+
+    @functools.cached_property
+    def distance_coarse(self) -> Coarse:
+        """The blocks of :func:`geodesic_distances`: the coarse grid's, or larger, up to ``distance_block_m`` a side."""
+        co = self.coarse
+        res = self.grid.spec.resolution
+        f = int(self.distance_block_m // res) if self.distance_block_m is not None else 1
+        return co if f <= co.factor else Coarse.of(self.grid, f)
 
     def path(self, a: XY, b: XY, max_length_m: float | None = None) -> Points | None:
         """A short way from ``a`` to ``b`` over free cells, simplified; ``None`` when there is none.
@@ -280,9 +313,9 @@ class PathFinder:
         middle = np.array([co.centre(n) for n in _trace(pred, nb)])
         return np.vstack([wa, middle[1:-1], wb[::-1]])
 
-    def _to_block(self, p: XY) -> tuple[int, Points] | None:
-        """The nearest free coarse block reachable from ``p`` and the fine way to its centre."""
-        co = self.coarse
+    def _to_block(self, p: XY, co: Coarse | None = None) -> tuple[int, Points] | None:
+        """The nearest free block of ``co`` (``None``: the coarse grid) reachable from ``p`` and the fine way to its centre."""
+        co = self.coarse if co is None else co
         g = self.grid
         r, c = g.rc(g.cell_of(*p))
         for reach in (2, 4, 8, 16):
@@ -395,7 +428,7 @@ def geodesic_distances(finder: PathFinder, points: list[XY]) -> npt.NDArray[np.f
     way through their meeting); shortest paths over those edges give the
     distances (exact between neighbours, a close upper bound beyond).
     """
-    co = finder.coarse
+    co = finder.distance_coarse
     n = len(points)
     block = np.full(n, -1, dtype=np.int64)
     off = np.zeros(n)
@@ -409,7 +442,7 @@ def geodesic_distances(finder: PathFinder, points: list[XY]) -> npt.NDArray[np.f
         if co.free.ravel()[near_block] and finder.grid.clear(p, co.centre(near_block)):
             block[i], off[i] = near_block, math.dist(p, co.centre(near_block))
             continue
-        found = finder._to_block(p)
+        found = finder._to_block(p, co)
         if found is not None:
             node, way = found
             block[i], off[i] = node, float(np.hypot(*np.diff(way, axis=0).T).sum())
@@ -435,34 +468,50 @@ def _bridged_groups(finder: PathFinder, points: list[XY], d: npt.NDArray[np.floa
     """The distances with the groups that the coarse grid keeps apart joined where the fine grid joins them.
 
     A channel narrower than two coarse blocks is closed on the coarse grid:
-    the points on either side of it are at an infinite distance there. For
-    each such group, the nearest pair of points to the largest group is
-    joined by a fine way, and the distances through it are filled in.
+    the points on either side of it are at an infinite distance there. Of
+    the groups of points that one piece of the fine grid's water holds, each
+    is joined to the largest by a fine way between their nearest points, and
+    the distances through it are filled in.
     """
+    if len(_finite_groups(d)) <= 1:
+        return d
+    piece = finder.pieces_of(points)
+    pts = np.asarray(points, dtype=np.float64)
     for _ in range(len(points)):
-        groups = _finite_groups(d)
-        if len(groups) <= 1:
-            break
-        main = max(groups, key=len)
         joined = False
-        for group in groups:
-            if group is main:
-                continue
-            pts = np.asarray(points, dtype=np.float64)
-            gap = np.hypot(pts[group][:, None, 0] - pts[main][None, :, 0], pts[group][:, None, 1] - pts[main][None, :, 1])
-            for flat in np.argsort(gap, axis=None)[:3]:
-                i, j = group[flat // len(main)], main[flat % len(main)]
-                way = finder.long_path(points[i], points[j])
-                if way is None:
-                    continue
-                link = length(way)
-                through = d[:, i][:, None] + link + d[j, :][None, :]
-                d = np.minimum(d, np.minimum(through, through.T))
-                joined = True
-                break
+        for groups in _groups_by_piece(_finite_groups(d), piece):
+            main = max(groups, key=len)
+            for group in groups:
+                if group is not main:
+                    d, ok = _join(finder, points, pts, d, group, main)
+                    joined |= ok
         if not joined:
             break
     return d
+
+
+def _groups_by_piece(groups: list[npt.NDArray[np.int64]], piece: npt.NDArray[np.int64]) -> list[list[npt.NDArray[np.int64]]]:
+    """The groups gathered by the piece of water their points lie in, where a piece holds more than one."""
+    by: dict[int, list[npt.NDArray[np.int64]]] = {}
+    for group in groups:
+        if piece[group[0]] > 0:
+            by.setdefault(int(piece[group[0]]), []).append(group)
+    return [gs for gs in by.values() if len(gs) > 1]
+
+
+def _join(
+    finder: PathFinder, points: list[XY], pts: npt.NDArray[np.float64], d: npt.NDArray[np.float64],
+    group: npt.NDArray[np.int64], main: npt.NDArray[np.int64],
+) -> tuple[npt.NDArray[np.float64], bool]:
+    """``d`` with ``group`` joined to ``main`` through the fine way between the nearest of their points that has one."""
+    gap = np.hypot(pts[group][:, None, 0] - pts[main][None, :, 0], pts[group][:, None, 1] - pts[main][None, :, 1])
+    for flat in np.argsort(gap, axis=None)[:3]:
+        i, j = group[flat // len(main)], main[flat % len(main)]
+        way = finder.long_path(points[i], points[j])
+        if way is not None:
+            through = d[:, i][:, None] + length(way) + d[j, :][None, :]
+            return np.minimum(d, np.minimum(through, through.T)), True
+    return d, False
 
 
 def _finite_groups(d: npt.NDArray[np.float64]) -> list[npt.NDArray[np.int64]]:

@@ -123,7 +123,7 @@ def cell_layout(
         Visit, in the same tour, the patches of water the lanes and their
         turns leave unsearched (see :func:`_gap_pieces`).
     """
-    finder = PathFinder(FollowGrid(world.spec, world.navigable, edge_band_m=world.safety_m))
+    finder = PathFinder(FollowGrid(world.spec, world.navigable, edge_band_m=world.safety_m), distance_block_m=world.safety_m)
     start = params.start if params.start is not None and finder.grid.free_at(*params.start) else None
     radius = footprint_radius_m if footprint_radius_m is not None else params.spacing_m / 2.0
     # The water the route is to search: within its footprint of the navigable water.
@@ -139,8 +139,8 @@ def cell_layout(
     if not tasks:
         return _without_lanes(area, world, params, finder, reach, radius, start)
     # The directions are independent and each takes seconds: laid at once where there are cores for
-    # it, sharing the coarse grid built once here (in a child it would be built again).
-    _ = finder.coarse
+    # it, sharing the coarse grids built once here (in a child they would be built again).
+    _ = finder.coarse, finder.distance_coarse
     best = min(side_by_side(tasks), key=lambda one: one.length_m)
     if reach.turn is not None and best.coverage_pct is not None and best.coverage_pct < ONE_PASS_BELOW_PCT:
         # Room to turn in a few places only (a river with pools): one pass through it may search more.
