@@ -470,7 +470,7 @@ def _coverage_warnings(m: Mission) -> list[str]:
                               f"than twice it{unseen}) and not searched"),
     ):
         # Any water left out that is as large as the least patch the coverage draws (1 % of the water
-        # before: a fjord's 0.17 km2 up its creeks went unwarned).
+        # before: 0.17 km2 of creeks off Bergen went unwarned).
         if water > 0 and figure >= cov.min_missed_m2:
             out.append(f"{figure / 1e6:.3f} km2 ({100 * figure / water:.1f} %) of the area's water {what}")
     return out

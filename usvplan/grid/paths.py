@@ -468,25 +468,32 @@ def _bridged_groups(finder: PathFinder, points: list[XY], d: npt.NDArray[np.floa
     """The distances with the groups that the coarse grid keeps apart joined where the fine grid joins them.
 
     A channel narrower than two coarse blocks is closed on the coarse grid:
-    the points on either side of it are at an infinite distance there. Of
-    the groups of points that one piece of the fine grid's water holds, each
-    is joined to the largest by a fine way between their nearest points, and
-    the distances through it are filled in.
+    the points on either side of it are at an infinite distance there. Each
+    group is joined to the largest by a fine way between their nearest
+    points, and the distances through it are filled in. Where a round joins
+    none (groups in water the fine grid does not join either, whose nearest
+    points are not those of the largest), each piece of the fine grid's
+    water is then joined on its own, its groups to its largest.
     """
     if len(_finite_groups(d)) <= 1:
         return d
-    piece = finder.pieces_of(points)
     pts = np.asarray(points, dtype=np.float64)
+    # The pieces' labels are a full grid of them: found only when the first way fails.
+    piece: npt.NDArray[np.int64] | None = None
     for _ in range(len(points)):
+        groups = _finite_groups(d)
+        sets = [groups] if piece is None else _groups_by_piece(groups, piece)
         joined = False
-        for groups in _groups_by_piece(_finite_groups(d), piece):
-            main = max(groups, key=len)
-            for group in groups:
+        for gs in sets:
+            main = max(gs, key=len)
+            for group in gs:
                 if group is not main:
                     d, ok = _join(finder, points, pts, d, group, main)
                     joined |= ok
-        if not joined:
+        if len(_finite_groups(d)) <= 1 or (not joined and piece is not None):
             break
+        if not joined:
+            piece = finder.pieces_of(points)
     return d
 
 
