@@ -12,7 +12,7 @@ from pyproj import Transformer
 from shapely.geometry import box, mapping
 from shapely.geometry.base import BaseGeometry
 
-from usvplan.io.inputs import WorldRequest, load_world
+from usvplan.io.inputs import WorldRequest, load_world, world_warnings
 from usvplan.params import GridParams
 
 X0, Y0 = 500_000.0, 4_300_000.0
@@ -71,3 +71,15 @@ def test_a_budget_that_allows_it_widens_every_side_as_before(tmp_path: Path) -> 
     for margin in (minx - west, miny - south, east - maxx, north - maxy):
         assert margin == pytest.approx(1000.0, abs=20.0)
     assert any("margin widened to 1000 m:" in n for n in loaded.notes)
+
+
+@pytest.mark.parametrize("land_share, questioned", [(0.6, False), (0.9, True)])
+def test_an_area_is_questioned_as_on_land_only_when_land_is_most_of_it(tmp_path: Path, land_share: float, questioned: bool) -> None:
+    # Land over the area's west part: 60 % is a box drawn round a coast, 90 % more like the files swapped.
+    land = box(X0 - 1000.0, Y0 - 1000.0, X0 + 4000.0 * land_share, Y0 + 4000.0)
+    req = WorldRequest(area=_write(tmp_path / "area.geojson", [AREA]), charts=(_write(tmp_path / "land.geojson", [land]),),
+                       grid=GridParams(resolution_m=20.0, margin_m=250.0), safety_m=5.0)
+    said = [w for w in world_warnings(load_world(req)) if "right way round" in w]
+    assert bool(said) == questioned
+    if said:
+        assert said[0].startswith(f"{100 * land_share:.0f} % of the search area is land")

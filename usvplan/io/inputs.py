@@ -158,7 +158,9 @@ def read_area_of(req: WorldRequest) -> AreaInput:
 
 
 #: Shares of the area above which the world warns: land (or obstacles), no chart data, beyond a vector chart's data.
-LAND_SHARE, NODATA_SHARE, BEYOND_SHARE = 0.5, 0.05, 0.05
+#: Land: a box drawn round a coast is often half land (held-out Stockholm 50 %, a Bergen box 58 %), where the
+#: files given the wrong way round (the area the chart's land) make it nearly all of it.
+LAND_SHARE, NODATA_SHARE, BEYOND_SHARE = 0.75, 0.05, 0.05
 
 
 def world_warnings(loaded: LoadedWorld) -> tuple[str, ...]:
