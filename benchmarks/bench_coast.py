@@ -8,7 +8,9 @@ both in the area's UTM zone, from the land polygons as their source has them
 route's length and A/S come from a ``bench_global.py`` results file (its
 ``cells`` rows). It prints, per world: the ratio, the coast, the water, the
 coast's density ``coast x S / A`` (what A/S would grow by if every km of coast
-cost a km of route), and the overhead (route less A/S) per km of coast.
+cost a km of route), and the overhead (route less A/S) per km of coast;
+then a least-squares fit of the overhead on the coast and on the area's own
+edge where it lies over water (lanes end there too).
 
 Usage::
 
@@ -26,6 +28,8 @@ from pathlib import Path
 from typing import Any
 
 import geopandas as gpd
+import numpy as np
+import numpy.typing as npt
 import shapely
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -56,13 +60,13 @@ def land_of(name: str, area_lonlat: Any, cache: dict[str, Any]) -> gpd.GeoSeries
     return gpd.GeoSeries(shapely.intersection(cache["parts"][cache["tree"].query(clip)], clip), crs="EPSG:4326")
 
 
-def coast_and_water(name: str, area_path: Path, cache: dict[str, Any]) -> tuple[float, float]:
-    """The coast inside the area (km) and the area's water (km2), in the area's UTM zone."""
+def coast_edge_water(name: str, area_path: Path, cache: dict[str, Any]) -> tuple[float, float, float]:
+    """The coast inside the area (km), the area's edge over water (km) and the area's water (km2), in the area's UTM zone."""
     area = gpd.read_file(area_path).geometry
     utm = area.estimate_utm_crs()
     a = area.to_crs(utm).union_all()
     land = land_of(name, area.union_all(), cache).to_crs(utm).union_all()
-    return land.boundary.intersection(a).length / 1000.0, a.difference(land).area / 1e6
+    return land.boundary.intersection(a).length / 1000.0, a.boundary.difference(land).length / 1000.0, a.difference(land).area / 1e6
 
 
 def main() -> None:
@@ -75,15 +79,27 @@ def main() -> None:
             if row["layout"] == "cells":
                 rows.setdefault(row["world"], row)
     cache: dict[str, Any] = {}
-    print("| world | ratio | coast km | water km2 | coast x S / A | overhead km | overhead per km of coast |")
-    print("|---|---:|---:|---:|---:|---:|---:|")
+    print("| world | ratio | coast km | area's edge over water km | water km2 | coast x S / A | overhead km | overhead per km of coast |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    fit: list[tuple[float, float, float]] = []
     for name, row in sorted(rows.items(), key=lambda kv: kv[1]["ratio"]):
         area_path = area_of(name)
         if area_path is None:
             continue
-        coast, water = coast_and_water(name, area_path, cache)
+        coast, edge, water = coast_edge_water(name, area_path, cache)
         over = row["length_km"] - row["lower_bound_km"]
-        print(f"| {name} | {row['ratio']:.2f} | {coast:.1f} | {water:.1f} | {coast * S_KM / water:.2f} | {over:.1f} | {over / coast:.2f} |")
+        fit.append((coast, edge, over))
+        print(f"| {name} | {row['ratio']:.2f} | {coast:.1f} | {edge:.1f} | {water:.1f} | {coast * S_KM / water:.2f} | {over:.1f} | {over / coast:.2f} |")
+    _print_fit(np.array(fit))
+
+
+def _print_fit(rows: npt.NDArray[np.float64]) -> None:
+    """Least squares of the overhead on the coast and the area's edge over water (no intercept), and how well it fits."""
+    x, y = rows[:, :2], rows[:, 2]
+    (per_coast, per_edge), *_ = np.linalg.lstsq(x, y, rcond=None)
+    resid = y - x @ np.array([per_coast, per_edge])
+    print(f"\noverhead ~ {per_coast:.2f} km per km of coast + {per_edge:.2f} km per km of the area's edge over water; "
+          f"residuals {np.abs(resid / y).max() * 100:.0f} % at most, {np.median(np.abs(resid / y)) * 100:.0f} % median")
 
 
 if __name__ == "__main__":
