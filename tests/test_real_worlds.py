@@ -15,6 +15,8 @@ search band.
 
 from __future__ import annotations
 
+import os
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +26,7 @@ import shapely
 from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
+from usvplan.io.builtin import build_cache, provider_of
 from usvplan.io.inputs import LoadedWorld, WorldRequest, load_world
 from usvplan.mission import Mission, MissionParams
 from usvplan.params import GridParams
@@ -72,9 +75,27 @@ class Planned:
     land: BaseGeometry
 
 
+@pytest.fixture(scope="module")
+def builtin_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    """The built-in coastline's cache, built for this module in a folder of its own (never the user's)."""
+    folder = tmp_path_factory.mktemp("coastline-cache")
+    old = os.environ.get("USVPLAN_CACHE_DIR")
+    os.environ["USVPLAN_CACHE_DIR"] = str(folder)
+    try:
+        build_cache(provider_of("builtin:gshhg"))
+        yield folder
+    finally:
+        if old is None:
+            os.environ.pop("USVPLAN_CACHE_DIR", None)
+        else:
+            os.environ["USVPLAN_CACHE_DIR"] = old
+
+
 @pytest.fixture(scope="module", params=sorted(BOUND))
 def planned(request: pytest.FixtureRequest) -> Planned:
     name = request.param
+    if name.startswith("builtin-"):
+        request.getfixturevalue("builtin_cache")
     area, chart = _area_and_chart(name)
     loaded = load_world(WorldRequest(area=str(area), charts=(chart,), grid=GridParams(20.0, 220.0), safety_m=SAFETY))
     mission = plan_mission(loaded.world, loaded.area_local, MissionParams(sweep=SweepParams(spacing_m=S)))
