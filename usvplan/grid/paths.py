@@ -475,24 +475,23 @@ def _bridged_groups(finder: PathFinder, points: list[XY], d: npt.NDArray[np.floa
     points are not those of the largest), each piece of the fine grid's
     water is then joined on its own, its groups to its largest.
     """
-    if len(_finite_groups(d)) <= 1:
-        return d
     pts = np.asarray(points, dtype=np.float64)
     # The pieces' labels are a full grid of them: found only when the first way fails.
     piece: npt.NDArray[np.int64] | None = None
     for _ in range(len(points)):
         groups = _finite_groups(d)
-        sets = [groups] if piece is None else _groups_by_piece(groups, piece)
+        if len(groups) <= 1:
+            break
         joined = False
-        for gs in sets:
+        for gs in [groups] if piece is None else _groups_by_piece(groups, piece):
             main = max(gs, key=len)
             for group in gs:
                 if group is not main:
                     d, ok = _join(finder, points, pts, d, group, main)
                     joined |= ok
-        if len(_finite_groups(d)) <= 1 or (not joined and piece is not None):
-            break
         if not joined:
+            if piece is not None:
+                break
             piece = finder.pieces_of(points)
     return d
 
