@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from usvplan.geometry import XY, Points
+from usvplan.geometry import XY, Points, as_points
 from usvplan.grid.follow import FollowGrid
 from usvplan.grid.paths import PathFinder
 from usvplan.metrics import clearance
@@ -100,10 +100,7 @@ def transit_in(world: GridWorld, a: XY, b: XY) -> tuple[Points | None, float]:
     if way is None or len(way) < 2:
         straight = np.array([a, b], dtype=np.float64)
         return None, clearance(straight, world.obstacles, None, world.spec).min_m
-    line = np.vstack([[a], np.asarray(way, dtype=np.float64), [b]])
-    keep = np.ones(len(line), dtype=bool)
-    keep[1:] = np.any(np.diff(line, axis=0) != 0, axis=1)
-    line = line[keep]
+    line = as_points(np.vstack([[a], np.asarray(way, dtype=np.float64), [b]]))
     return line, clearance(line, world.obstacles, None, world.spec).min_m
 
 

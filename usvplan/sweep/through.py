@@ -20,7 +20,7 @@ import numpy as np
 from scipy import ndimage
 
 from usvplan.coverage import searched_mask
-from usvplan.geometry import XY, Mask, Points, length
+from usvplan.geometry import XY, Mask, Points, as_points, length
 from usvplan.grid.paths import PathFinder, simplify_clear
 from usvplan.metrics import course_changes_deg
 from usvplan.smooth import REVERSAL_DEG
@@ -71,7 +71,7 @@ def through_pass(world: GridWorld, finder: PathFinder, target: Mask, radius_m: f
         if way is None:
             continue
         # Fewer, longer legs (lanes), still clear: the finder's way keeps bends of half a cell.
-        way = distinct(simplify_clear(way, world.spec.resolution, finder.grid))
+        way = as_points(simplify_clear(way, world.spec.resolution, finder.grid))
         if turns_back(way):
             continue
         # The most water searched, then the shortest.
@@ -109,10 +109,4 @@ def openings(world: GridWorld) -> list[XY]:
 
 def turns_back(way: Points) -> bool:
     """Whether ``way`` turns back anywhere (a corner the smoother would make a U-turn: :data:`usvplan.smooth.REVERSAL_DEG` or more)."""
-    return bool((course_changes_deg(distinct(way)) >= REVERSAL_DEG - 1e-9).any())
-
-
-def distinct(way: Points) -> Points:
-    """``way`` without the points that repeat the one before (a leg of no length has no course)."""
-    step = np.hypot(*np.diff(way, axis=0).T)
-    return np.vstack([way[:1], way[1:][step > 1e-6]])
+    return bool((course_changes_deg(as_points(way)) >= REVERSAL_DEG - 1e-9).any())
