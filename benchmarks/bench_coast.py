@@ -31,6 +31,7 @@ import geopandas as gpd
 import numpy as np
 import numpy.typing as npt
 import shapely
+from make_worlds import clip_land, load_land
 
 ROOT = Path(__file__).resolve().parent.parent
 WORLDS = ROOT / "tests/data/worlds"
@@ -47,17 +48,15 @@ def area_of(name: str) -> Path | None:
 
 
 def land_of(name: str, area_lonlat: Any, cache: dict[str, Any]) -> gpd.GeoSeries:
-    """The land round the area, lon/lat: the world's file, or the built-in coastline clipped 0.05 degree beyond it."""
+    """The land round the area, lon/lat: the world's file, or the built-in coastline clipped 0.05 degree beyond it
+    (read and clipped as ``make_worlds.py`` makes the worlds' files)."""
     if not name.startswith("builtin-"):
         return gpd.read_file(WORLDS / name / "land.gpkg").geometry
     if "parts" not in cache:
-        from roaring_landmask import LandmaskProvider, Shapes
-
-        parts = shapely.get_parts(shapely.from_wkb(Shapes.wkb(LandmaskProvider.Gshhg)))
+        parts = load_land("Gshhg")
         cache["parts"], cache["tree"] = parts, shapely.STRtree(parts)
     x0, y0, x1, y1 = area_lonlat.bounds
-    clip = shapely.box(x0 - 0.05, y0 - 0.05, x1 + 0.05, y1 + 0.05)
-    return gpd.GeoSeries(shapely.intersection(cache["parts"][cache["tree"].query(clip)], clip), crs="EPSG:4326")
+    return gpd.GeoSeries(clip_land(cache["parts"], cache["tree"], (x0 - 0.05, y0 - 0.05, x1 + 0.05, y1 + 0.05)), crs="EPSG:4326")
 
 
 def coast_edge_water(name: str, area_path: Path, cache: dict[str, Any]) -> tuple[float, float, float]:
