@@ -392,7 +392,8 @@ def mission_warnings(m: Mission) -> tuple[str, ...]:
     places where a vehicle of that radius would sail nearer an obstacle; a
     spacing wider than the sweep width; a launch position not used; a
     route that is one pass through water too narrow to turn back in; water
-    cut off or out of reach over 1 % of the area's water; coverage short.
+    cut off or out of reach, from the size of the least missed patch drawn;
+    coverage short.
     """
     out = [f"lane {lane.number} skipped: {lane.skipped}" for lane in m.plan.lanes if lane.skipped is not None]
     for r in m.sim.legs:
