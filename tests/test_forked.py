@@ -12,7 +12,7 @@ import time
 import pytest
 
 from usvplan import forked
-from usvplan.forked import can_fork, fork_available, side_by_side
+from usvplan.forked import SharedLeast, can_fork, fork_available, side_by_side
 
 from .conftest import single_threaded
 
@@ -30,6 +30,37 @@ def test_the_tasks_after_the_first_run_in_children() -> None:
     pids = side_by_side([_pid, _pid, _pid, _pid])
     assert pids[0] == parent and pids[2] == parent
     assert pids[1] != parent and pids[3] != parent
+
+
+@needs_fork
+@single_threaded
+def test_the_least_offered_in_a_child_is_seen_here_while_it_runs() -> None:
+    least = SharedLeast()
+
+    def watch() -> float:
+        # This process's task: it waits for what the child offers (the child's result comes later).
+        give_up = time.monotonic() + 30.0
+        while least.get() == float("inf") and time.monotonic() < give_up:
+            time.sleep(0.01)
+        return least.get()
+
+    def offer() -> float:
+        least.offer(7.0)
+        least.offer(9.0)
+        return 0.0
+
+    assert side_by_side([watch, offer]) == [7.0, 0.0]
+    least.offer(3.0)
+    assert least.get() == 3.0
+
+
+def test_the_least_is_kept_where_nothing_is_forked(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(forked, "can_fork", lambda: False)
+    least = SharedLeast()
+    assert least.get() == float("inf")
+    for value in (5.0, 2.0, 4.0):
+        least.offer(value)
+    assert least.get() == 2.0
 
 
 def test_results_come_back_in_order_and_equal_a_sequential_run() -> None:

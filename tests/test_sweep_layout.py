@@ -190,6 +190,37 @@ def test_directions_laid_side_by_side_give_the_sequential_route(tiny_world, monk
     assert [(leg.kind, leg.start, leg.end) for leg in side.legs] == [(leg.kind, leg.start, leg.end) for leg in alone.legs]
 
 
+def test_a_direction_longer_than_one_laid_in_full_is_stopped_without_changing_the_route(  # type: ignore[no-untyped-def]
+    tiny_world, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import usvplan.forked as forked
+
+    # Two islands across the long lanes: the lanes along y (10 of them, 0 deg) are laid after those
+    # along x (the fewest lanes) and are longer from their first tour on.
+    world = world_of(tiny_world, [box(300.0, 100.0, 330.0, 500.0), box(650.0, 100.0, 680.0, 500.0)])
+    params = SweepParams(spacing_m=S)
+    # One after the other, so that the first is laid in full before the second.
+    monkeypatch.setattr(forked, "can_fork", lambda: False)
+    laid: list[float | None] = []
+    lay = layout._lay
+
+    def laying(*args, **kwargs):  # type: ignore[no-untyped-def]
+        one = lay(*args, **kwargs)
+        laid.append(None if one is None else one.length_m)
+        return one
+
+    monkeypatch.setattr(layout, "_lay", laying)
+    stopped = cell_layout(AREA, world, params)
+    margin = layout.ABANDON_MARGIN
+    monkeypatch.setattr(layout, "ABANDON_MARGIN", math.inf)
+    full = cell_layout(AREA, world, params)
+    first, second, first_again, second_in_full = laid
+    assert first is not None and second is None
+    assert first_again == first and second_in_full is not None
+    assert second_in_full > (1.0 + margin) * first
+    assert [(leg.kind, leg.start, leg.end) for leg in stopped.legs] == [(leg.kind, leg.start, leg.end) for leg in full.legs]
+
+
 # Land over the east of the area, with a dead-end creek 34 m wide along the lane line y = 350: a few
 # cells of navigable water at safety 5 m, where a vehicle turning on 15 m cannot turn back.
 CREEK_LAND = box(600.0, -50.0, 1050.0, 650.0).difference(box(590.0, 333.0, 900.0, 367.0))

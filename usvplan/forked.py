@@ -18,10 +18,15 @@ so the result, and any error raised, is the one a sequential run gives.
 A child takes none of the parent's signal handlers: the parent stops it
 with SIGTERM (when the parent fails or is stopped itself) and it dies
 quietly; an interrupt is left to the parent.
+
+Tasks that race to the least of something can share a :class:`SharedLeast`:
+each offers its result when done, and the others, reading it, may stop
+early once theirs cannot be the least.
 """
 
 from __future__ import annotations
 
+import math
 import multiprocessing
 import os
 import signal
@@ -38,6 +43,30 @@ EXIT_WAIT_S = 10.0
 FORK_ENV = "USVPLAN_FORK"
 #: The signals held while a child starts.
 _HELD = {signal.SIGTERM, signal.SIGINT}
+
+
+class SharedLeast:
+    """The least of the values offered so far (``inf`` before any), seen by children forked after it is made.
+
+    Where tasks may be forked (:func:`can_fork`), the value lives in shared
+    memory, behind a lock; otherwise in this object.
+    """
+
+    def __init__(self) -> None:
+        self._shared = multiprocessing.get_context("fork").Value("d", math.inf) if can_fork() else None
+        self._local = math.inf
+
+    def offer(self, value: float) -> None:
+        """Keep ``value`` if it is less than the least so far."""
+        if self._shared is None:
+            self._local = min(self._local, value)
+            return
+        with self._shared.get_lock():
+            self._shared.value = min(self._shared.value, value)
+
+    def get(self) -> float:
+        """The least value offered so far, in this process or any other sharing it."""
+        return self._local if self._shared is None else float(self._shared.value)
 
 
 def usable_cores() -> int:

@@ -48,7 +48,7 @@ from shapely.geometry.base import BaseGeometry
 from usvplan.coverage import Coverage, CoverageMeter
 from usvplan.errors import PlanningError
 from usvplan.fill import gap_targets
-from usvplan.forked import side_by_side
+from usvplan.forked import SharedLeast, side_by_side
 from usvplan.geometry import XY, Mask, Points, length
 from usvplan.grid.dilate import near_within, turnable
 from usvplan.grid.follow import FollowGrid
@@ -132,8 +132,10 @@ def cell_layout(
     turn = turnable(world.navigable, params.turn_radius_m, world.spec.resolution) if params.turn_radius_m is not None else None
     aim = near_within(turn, target, radius, world.spec.resolution) if turn is not None else None
     reach = _Reach(target, turn, aim, params.turn_radius_m)
+    # The shortest route laid so far, in whichever process: a direction whose route grows past it stops.
+    shortest = SharedLeast()
     tasks = [
-        functools.partial(_lay, world, frame, lines, finder, start, radius, reach, params.spacing_m, tour, gaps)
+        functools.partial(_lay, world, frame, lines, finder, start, radius, reach, params.spacing_m, tour, gaps, shortest)
         for frame, lines in _directions(area, world, params, finder, turn)
     ]
     if not tasks:
@@ -141,7 +143,7 @@ def cell_layout(
     # The directions are independent and each takes seconds: laid at once where there are cores for
     # it, sharing the coarse grids built once here (in a child they would be built again).
     _ = finder.coarse, finder.distance_coarse
-    best = min(side_by_side(tasks), key=lambda one: one.length_m)
+    best = min((one for one in side_by_side(tasks) if one is not None), key=lambda one: one.length_m)
     if reach.turn is not None and best.coverage_pct is not None and best.coverage_pct < ONE_PASS_BELOW_PCT:
         # Room to turn in a few places only (a river with pools): one pass through it may search more.
         one = through_pass(world, finder, target, radius, start)
@@ -234,7 +236,12 @@ class _Laid:
 
     @property
     def length_m(self) -> float:
-        return float(sum(length(p.points) for p in self.parts))
+        return _length(self.parts)
+
+
+def _length(parts: list[Part]) -> float:
+    """The length of a route's parts, metres."""
+    return float(sum(length(p.points) for p in parts))
 
 
 @dataclass(frozen=True, eq=False)
@@ -264,19 +271,31 @@ def _lay(
     spacing_m: float,
     tour: TourUnit,
     gaps: bool,
-) -> _Laid:
-    """The stretches (or cells) of one direction toured with the gaps they leave (:func:`_toured`)."""
+    shortest: SharedLeast | None = None,
+) -> _Laid | None:
+    """The stretches (or cells) of one direction toured with the gaps they leave (:func:`_toured`).
+
+    ``None`` where its route, part laid, is already longer than the
+    shortest route laid in full (``shortest``; :data:`ABANDON_MARGIN`). The
+    route laid is offered to ``shortest``.
+    """
     pieces = _stretch_pieces(lines, frame) if tour == "stretches" else _cell_pieces(decompose(lines, frame, finder, spacing_m), frame)
-    parts, estimate, coverage_pct = _toured(
-        world, pieces, finder, start, radius, reach.target if gaps else None, reach.turn, reach.aim, reach.turn_radius_m
+    toured = _toured(
+        world, pieces, finder, start, radius, reach.target if gaps else None, reach.turn, reach.aim, reach.turn_radius_m, shortest
     )
-    return _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate, coverage_pct=coverage_pct)
+    if toured is None:
+        return None
+    parts, estimate, coverage_pct = toured
+    laid = _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate, coverage_pct=coverage_pct)
+    if shortest is not None:
+        shortest.offer(laid.length_m)
+    return laid
 
 
 def _toured(
     world: GridWorld, pieces: list[_Piece], finder: PathFinder, start: XY | None, radius: float, target: Mask | None,
-    turn: Mask | None = None, aim: Mask | None = None, cut_m: float | None = None,
-) -> tuple[list[Part], float | None, float | None]:
+    turn: Mask | None = None, aim: Mask | None = None, cut_m: float | None = None, shortest: SharedLeast | None = None,
+) -> tuple[list[Part], float | None, float | None] | None:
     """The pieces toured, then, towards ``target`` (``None``: no gap visits), the gaps they leave visited.
 
     Gap points lie where the vehicle can turn back (``turn``; ``None``:
@@ -289,18 +308,24 @@ def _toured(
     points can search. Lanes are cut back by up to ``cut_m`` where a way
     turns back along them (:func:`_cut_turn_backs`; ``None``: never).
 
+    Each round only adds to the route, so once the route is longer than
+    the shortest laid in full (``shortest``) by more than
+    :data:`ABANDON_MARGIN`, it would not be chosen: the laying stops there.
+
     Returns
     -------
-    parts, estimate, coverage_pct
+    (parts, estimate, coverage_pct) or None
         The route's parts in sailing order, the tour's estimated transit
         length (metres) and the laid route's coverage of ``target``
-        (percent; ``None`` without one).
+        (percent; ``None`` without one); ``None`` where the laying stopped.
     """
     order, estimate = _order(pieces, finder, start)
     parts = _parts(pieces, order, finder, start, cut_m)
     if target is None:
         return parts, estimate, None
     for k in range(MAX_GAP_ROUNDS):
+        if _beaten(parts, shortest):
+            return None
         # The rounds past the first ones, for what is left below the aim, take smaller patches too
         # (the first ones: the meter's own least patch).
         least = None if k < GAP_ROUNDS else radius**2 * LATE_PATCH_RADII2
@@ -311,12 +336,20 @@ def _toured(
         extra = _gap_pieces(world, cov, meter, parts, start, turn)
         if not extra:
             break
+        if _beaten(parts, shortest):
+            # Again before the tour, the round's longest step: another direction may have finished meanwhile.
+            return None
         pieces = pieces + extra
         order, estimate = _order(pieces, finder, start)
         parts = _parts(pieces, order, finder, start, cut_m)
     else:
         cov = CoverageMeter(world, 2.0 * radius, radius, "swath", target=target, sweep_width_m=2.0 * radius).add(np.vstack([p.points for p in parts]))
     return parts, estimate, cov.percent
+
+
+def _beaten(parts: list[Part], shortest: SharedLeast | None) -> bool:
+    """Whether the route so far is longer than the shortest laid in full by more than :data:`ABANDON_MARGIN`."""
+    return shortest is not None and _length(parts) > (1.0 + ABANDON_MARGIN) * shortest.get()
 
 
 def _percent_of(cov: Coverage, aim: Mask | None) -> float:
@@ -341,6 +374,11 @@ GAP_AIM_PCT = 99.7
 #: Those later rounds visit patches down to this many squared footprint radii (the first ones: 1/4,
 #: the coverage meter's default): by then the large patches are visited.
 LATE_PATCH_RADII2 = 0.125
+
+#: A direction is no longer laid once its route is this share longer than one laid in full. A round
+#: of gap visits lengthens a route (19 test worlds, 2 directions each: never shortened by more than
+#: 0.4 %), so the one stopped would not have been chosen.
+ABANDON_MARGIN = 0.01
 
 #: Lane directions tried when none is given, degrees apart (on the grid).
 DIRECTION_STEP_DEG = 10.0
