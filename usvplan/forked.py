@@ -49,11 +49,18 @@ class SharedLeast:
     """The least of the values offered so far (``inf`` before any), seen by children forked after it is made.
 
     Where tasks may be forked (:func:`can_fork`), the value lives in shared
-    memory, behind a lock; otherwise in this object.
+    memory, behind a lock; otherwise (or where no shared memory can be
+    had) in this object, and a child's offer is not seen here: the tasks
+    then only stop early less often.
     """
 
     def __init__(self) -> None:
-        self._shared = multiprocessing.get_context("fork").Value("d", math.inf) if can_fork() else None
+        self._shared: Any = None
+        if can_fork():
+            try:
+                self._shared = multiprocessing.get_context("fork").Value("d", math.inf)
+            except OSError:
+                pass
         self._local = math.inf
 
     def offer(self, value: float) -> None:
