@@ -12,10 +12,17 @@ cost a km of route), and the overhead (route less A/S) per km of coast;
 then a least-squares fit of the overhead on the coast and on the area's own
 edge where it lies over water (lanes end there too).
 
+With ``--predict NAME,...`` (worlds of ``tests/data/builtin_worlds``, planned
+or not), it also predicts each one's ratio from its coast, edge and water
+alone, by the fit over the results' worlds (the predicted worlds left out of
+it): ratio = 1 + (fit's overhead) / (water / S), the area's water standing
+for A. It then needs no plan of them, so the prediction can be written down
+before they are planned.
+
 Usage::
 
     python benchmarks/bench_global.py --layouts cells --out benchmarks/results/global.json
-    python benchmarks/bench_coast.py [--results benchmarks/results/global.json ...]
+    python benchmarks/bench_coast.py [--results benchmarks/results/global.json ...] [--predict builtin-aland,...]
 
 Figures are quoted in ``docs/benchmarks.md``.
 """
@@ -71,11 +78,13 @@ def coast_edge_water(name: str, area_path: Path, cache: dict[str, Any]) -> tuple
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--results", type=Path, nargs="+", default=[ROOT / "benchmarks/results/global.json"])
+    ap.add_argument("--predict", default="", help="comma-separated worlds to predict, left out of the fit")
     args = ap.parse_args()
+    predict = [name for name in args.predict.split(",") if name]
     rows: dict[str, dict[str, Any]] = {}
     for path in args.results:
         for row in json.loads(path.read_text())["rows"]:
-            if row["layout"] == "cells":
+            if row["layout"] == "cells" and row["world"] not in predict:
                 rows.setdefault(row["world"], row)
     cache: dict[str, Any] = {}
     print("| world | ratio | coast km | area's edge over water km | water km2 | coast x S / A | overhead km | overhead per km of coast |")
@@ -89,16 +98,33 @@ def main() -> None:
         over = row["length_km"] - row["lower_bound_km"]
         fit.append((coast, edge, over))
         print(f"| {name} | {row['ratio']:.2f} | {coast:.1f} | {edge:.1f} | {water:.1f} | {coast * S_KM / water:.2f} | {over:.1f} | {over / coast:.2f} |")
-    _print_fit(np.array(fit))
+    per_coast, per_edge = _print_fit(np.array(fit))
+    if predict:
+        _print_predictions(predict, per_coast, per_edge, cache)
 
 
-def _print_fit(rows: npt.NDArray[np.float64]) -> None:
+def _print_fit(rows: npt.NDArray[np.float64]) -> tuple[float, float]:
     """Least squares of the overhead on the coast and the area's edge over water (no intercept), and how well it fits."""
     x, y = rows[:, :2], rows[:, 2]
     (per_coast, per_edge), *_ = np.linalg.lstsq(x, y, rcond=None)
     resid = y - x @ np.array([per_coast, per_edge])
     print(f"\noverhead ~ {per_coast:.2f} km per km of coast + {per_edge:.2f} km per km of the area's edge over water; "
-          f"residuals {np.abs(resid / y).max() * 100:.0f} % at most, {np.median(np.abs(resid / y)) * 100:.0f} % median")
+          f"residuals {np.abs(resid / y).max() * 100:.0f} % at most, {np.median(np.abs(resid / y)) * 100:.0f} % median "
+          f"(over {len(y)} worlds)")
+    return float(per_coast), float(per_edge)
+
+
+def _print_predictions(names: list[str], per_coast: float, per_edge: float, cache: dict[str, Any]) -> None:
+    """Each world's ratio as the fit predicts it from its coast, edge and water alone."""
+    print("\n| world | coast km | area's edge over water km | water km2 | coast x S / A | predicted ratio |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for name in names:
+        area_path = area_of(name)
+        if area_path is None or not area_path.exists():
+            raise SystemExit(f"{name}: no search area of that name in {BUILTIN}")
+        coast, edge, water = coast_edge_water(name, area_path, cache)
+        ratio = 1.0 + (per_coast * coast + per_edge * edge) / (water / S_KM)
+        print(f"| {name} | {coast:.1f} | {edge:.1f} | {water:.1f} | {coast * S_KM / water:.2f} | {ratio:.2f} |")
 
 
 if __name__ == "__main__":
