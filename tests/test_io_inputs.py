@@ -73,6 +73,27 @@ def test_a_budget_that_allows_it_widens_every_side_as_before(tmp_path: Path) -> 
     assert any("margin widened to 1000 m:" in n for n in loaded.notes)
 
 
+def test_a_second_bay_joining_farther_out_widens_the_grid_again_on_its_side(tmp_path: Path) -> None:
+    # The north-west joins the south round the west wall's end, 600 m west of the area; the
+    # north-east only round an east wall's end, 3 km east of it. 1 km everywhere fits the budget
+    # and joins the first; 2.5 and 5 km fit only one side at a time, and 5 km on the east joins the second.
+    walls = [*WALLS, box(X0 + 1900.0, Y0 + 1400.0, X0 + 7000.0, Y0 + 1600.0), box(X0 + 9000.0, Y0 - 200.0, X0 + 9100.0, Y0 - 100.0)]
+    req = WorldRequest(area=_write(tmp_path / "area.geojson", [AREA]), charts=(_write(tmp_path / "land.geojson", walls),),
+                       grid=GridParams(resolution_m=20.0, margin_m=250.0, max_cells=150_000), safety_m=5.0)
+    water, reach = load_world(req, widen=False).world.water_cells
+    assert reach < 0.6 * water
+    loaded = load_world(req)
+    water, reach = loaded.world.water_cells
+    assert reach >= 0.99 * water
+    assert loaded.spec.cells <= 150_000
+    west, south, east, north = loaded.spec.bounds
+    minx, miny, maxx, maxy = loaded.area_local.bounds
+    assert east - maxx == pytest.approx(5000.0, abs=20.0)
+    for margin in (minx - west, miny - south, north - maxy):
+        assert margin == pytest.approx(1000.0, abs=20.0)
+    assert any("margin widened to 1000 m, and to 5000 m on the east:" in n for n in loaded.notes)
+
+
 @pytest.mark.parametrize("land_share, questioned", [(0.6, False), (0.9, True)])
 def test_an_area_is_questioned_as_on_land_only_when_land_is_most_of_it(tmp_path: Path, land_share: float, questioned: bool) -> None:
     # Land over the area's west part: 60 % is a box drawn round a coast, 90 % more like the files swapped.
@@ -83,3 +104,28 @@ def test_an_area_is_questioned_as_on_land_only_when_land_is_most_of_it(tmp_path:
     assert bool(said) == questioned
     if said:
         assert said[0].startswith(f"{100 * land_share:.0f} % of the search area is land")
+
+
+def test_a_fleets_sector_mostly_on_land_is_not_asked_but_an_area_mostly_on_land_is(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from usvplan.cli import main
+
+    # Land over the area's south-west, 68 % of it, leaving water along its north and east sides:
+    # not asked of the whole area; however the two sectors split that water, one of them is
+    # about 80 % land. Islets far off put the whole area within the chart's extent.
+    land = [box(X0 - 1000.0, Y0 - 1000.0, X0 + 3400.0, Y0 + 2400.0), box(X0 + 6000.0, Y0 + 6000.0, X0 + 6100.0, Y0 + 6100.0)]
+    area, chart = _write(tmp_path / "area.geojson", [AREA]), _write(tmp_path / "land.geojson", land)
+    args = ["plan", area, "--chart", chart, "--spacing", "200", "--resolution", "20", "--vehicles", "2", "--no-map"]
+    assert main([*args, "--out", str(tmp_path / "fleet")]) == 0
+    report = json.loads((tmp_path / "fleet" / "report.json").read_text())
+    lands = [json.loads((tmp_path / "fleet" / v / "report.json").read_text())["grid"]["land_m2"] for v in ("usv1", "usv2")]
+    areas = [json.loads((tmp_path / "fleet" / v / "report.json").read_text())["grid"]["area_m2"] for v in ("usv1", "usv2")]
+    assert max(la / a for la, a in zip(lands, areas)) > 0.75
+    assert not [w for w in report["warnings"] if "right way round" in w]
+    assert "right way round" not in capsys.readouterr().err
+    # An area 87 % land (water along its north side alone): the fleet asks once, of the whole area.
+    most = _write(tmp_path / "most.geojson", [box(X0 - 1000.0, Y0 - 1000.0, X0 + 5000.0, Y0 + 2600.0), land[1]])
+    code = main(["plan", area, "--chart", most, "--spacing", "200", "--resolution", "20", "--vehicles", "2", "--no-map", "--out", str(tmp_path / "most")])
+    err = capsys.readouterr().err
+    assert code in (0, 3), err
+    asked = [line for line in err.splitlines() if "right way round" in line]
+    assert len(asked) == 1 and not asked[0].startswith(("usvplan: warning: usv1", "usvplan: warning: usv2")), asked

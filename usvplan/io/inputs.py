@@ -59,6 +59,10 @@ class WorldRequest:
     area_given
         The area already read (a vehicle's sub-area, a feature of a batch),
         instead of ``area`` or ``datum``; ``area`` still names it.
+    part
+        The area is a part of the one the user gave (a vehicle's sector, a
+        tile): whether its files are the right way round is asked of the
+        whole area, not of a part that may be mostly land.
     """
 
     area: str
@@ -70,6 +74,7 @@ class WorldRequest:
     crs: str | None = None
     area_crs: str | None = None
     area_given: AreaInput | None = None
+    part: bool = False
 
     def __post_init__(self) -> None:
         require_non_negative(self.safety_m, "safety_m")
@@ -78,7 +83,7 @@ class WorldRequest:
 
 @dataclass(frozen=True, eq=False)
 class LoadedWorld:
-    """A grid world with what it was made from."""
+    """A grid world with what it was made from (``part``: as in :class:`WorldRequest`)."""
 
     world: GridWorld
     area_input: AreaInput
@@ -88,6 +93,7 @@ class LoadedWorld:
     spec: GridSpec
     spec_margin_m: float = 0.0
     notes: tuple[str, ...] = ()
+    part: bool = False
 
     def warnings(self) -> tuple[str, ...]:
         """Where the world speaks less for the area than a search needs (see :func:`world_warnings`)."""
@@ -163,18 +169,25 @@ def read_area_of(req: WorldRequest) -> AreaInput:
 LAND_SHARE, NODATA_SHARE, BEYOND_SHARE = 0.75, 0.05, 0.05
 
 
+def land_question(loaded: LoadedWorld) -> tuple[str, ...]:
+    """The question asked of an area mostly on land: are its files given the right way round? (none, or one warning)."""
+    stats = loaded.world.stats()
+    if stats.area_m2 <= 0 or stats.land_m2 <= LAND_SHARE * stats.area_m2:
+        return ()
+    return (
+        f"{100 * stats.land_m2 / stats.area_m2:.0f} % of the search area is land or obstacles in the chart(s): "
+        "are the area and the chart given the right way round?",
+    )
+
+
 def world_warnings(loaded: LoadedWorld) -> tuple[str, ...]:
-    """Warnings about the world itself: an area mostly on land (the files swapped?), without data, beyond a chart's data."""
-    out = []
+    """Warnings about the world itself: an area mostly on land (the files swapped? not asked of a part), without data,
+    beyond a chart's data."""
     stats = loaded.world.stats()
     area = stats.area_m2
     if area <= 0:
         return ()
-    if stats.land_m2 > LAND_SHARE * area:
-        out.append(
-            f"{100 * stats.land_m2 / area:.0f} % of the search area is land or obstacles in the chart(s): "
-            "are the area and the chart given the right way round?"
-        )
+    out = [] if loaded.part else list(land_question(loaded))
     if stats.nodata_m2 > NODATA_SHARE * area:
         out.append(f"{100 * stats.nodata_m2 / area:.0f} % of the search area has no chart data (treated as obstacles)")
     for chart in loaded.charts:
@@ -188,22 +201,19 @@ def world_warnings(loaded: LoadedWorld) -> tuple[str, ...]:
     return tuple(out)
 
 
-#: The sides a grid may be widened on alone (west, south, east, north), and their names.
-_SIDES: tuple[tuple[tuple[float, float, float, float], str], ...] = (
-    ((1, 0, 0, 0), "west"),
-    ((0, 1, 0, 0), "south"),
-    ((0, 0, 1, 0), "east"),
-    ((0, 0, 0, 1), "north"),
-)
+#: The sides a grid may be widened on alone, in the order of ``GridParams.widen_m``.
+_SIDE_NAMES = ("west", "south", "east", "north")
 
 
 def _joining_grid(req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS) -> tuple[GridParams, str] | None:
-    """The smallest wider grid that joins more of the area's water to its sea, tried on a coarse grid, and how it was widened.
+    """The smallest wider grid that joins the most of the area's water to its sea, tried on a coarse grid, and how it was widened.
 
     Each margin of :data:`WIDER_MARGINS_M` is tried on every side first;
     where that grid would exceed the cell budget, on one side at a time
     (the water of a bay that joins the sea round one headland needs only
-    that side).
+    that side). A margin that joins more is kept; wider ones are tried
+    while water of the area is still cut off at the kept grid's edge (two
+    bays may join the sea round headlands at different distances).
     """
     res = req.grid.resolution_m
     # One trial resolution for every margin, coarse enough for the widest
@@ -212,37 +222,75 @@ def _joining_grid(req: WorldRequest, area_input: AreaInput, area_local: BaseGeom
     coarse_res = res * max(2.0, math.ceil(math.sqrt(cells / COARSE_TRIAL_CELLS)))
     coarse = dataclasses.replace(req.grid, resolution_m=coarse_res, max_cells=4 * COARSE_TRIAL_CELLS)
 
-    def joins(grid: GridParams) -> bool:
-        return _share_reached(req, area_input, area_local, crs, dataclasses.replace(coarse, margin_m=grid.margin_m, widen_m=grid.widen_m)) > base + CUT_OFF_SHARE
+    def trial(grid: GridParams) -> _Reached:
+        return _reached(req, area_input, area_local, crs, dataclasses.replace(coarse, margin_m=grid.margin_m, widen_m=grid.widen_m))
 
+    kept: tuple[GridParams, str] | None = None
     try:
-        base = _share_reached(req, area_input, area_local, crs, coarse)
+        best = trial(coarse)
         for margin in (m for m in WIDER_MARGINS_M if m > req.grid.margin_m):
-            everywhere = dataclasses.replace(req.grid, margin_m=margin)
-            if _fits(area_local, everywhere, crs):
-                if joins(everywhere):
-                    return everywhere, f"margin widened to {margin:g} m"
-                continue
-            extra = margin - req.grid.margin_m
-            sides = [(dataclasses.replace(req.grid, widen_m=(extra * w, extra * s, extra * e, extra * n)), name) for (w, s, e, n), name in _SIDES]
-            fitting = [(g, name) for g, name in sides if _fits(area_local, g, crs)]
-            if not fitting:
-                return None
-            for grid, name in fitting:
-                if joins(grid):
-                    return grid, f"margin widened to {margin:g} m on the {name}"
+            if kept is not None and best.at_edge <= CUT_OFF_SHARE:
+                break
+            for grid, side in _widenings(req.grid if kept is None else kept[0], margin, area_local, crs):
+                got = trial(grid)
+                if got.share > best.share + CUT_OFF_SHARE:
+                    kept, best = (grid, _how(kept[1] if kept is not None else None, margin, side)), got
+                    break
     except (GridTooLargeError, AreaOnLandError, FileInputError):
-        return None
-    return None
+        pass
+    return kept
+
+
+def _how(before: str | None, margin: float, side: str | None) -> str:
+    """How the grid was widened, said in the world's notes."""
+    if side is None:
+        return f"margin widened to {margin:g} m"
+    if before is None:
+        return f"margin widened to {margin:g} m on the {side}"
+    return f"{before}, and to {margin:g} m on the {side}"
+
+
+def _widenings(base: GridParams, margin: float, area_local: BaseGeometry, crs: CRS) -> list[tuple[GridParams, str | None]]:
+    """Grids reaching ``margin`` beyond the area, no side less far than ``base``'s, that fit the cell budget:
+    every side (``None``), else each side alone (its name)."""
+    reach = [base.margin_m + w for w in base.widen_m]
+    everywhere = dataclasses.replace(base, margin_m=margin, widen_m=_four([max(r - margin, 0.0) for r in reach]))
+    if _fits(area_local, everywhere, crs):
+        return [(everywhere, None)]
+    out: list[tuple[GridParams, str | None]] = []
+    for k, name in enumerate(_SIDE_NAMES):
+        if reach[k] < margin:
+            widen = list(base.widen_m)
+            widen[k] = margin - base.margin_m
+            grid = dataclasses.replace(base, widen_m=_four(widen))
+            if _fits(area_local, grid, crs):
+                out.append((grid, name))
+    return out
+
+
+def _four(values: list[float]) -> tuple[float, float, float, float]:
+    west, south, east, north = values
+    return west, south, east, north
+
+
+@dataclass(frozen=True)
+class _Reached:
+    """How much of the area's water a trial grid joins to its sea, and how much of it is cut off at its edge (shares)."""
+
+    share: float
+    at_edge: float
+
+
+def _reached(req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS, grid: GridParams) -> _Reached:
+    w = _load(req, area_input, area_local, crs, grid).world
+    water, reach = w.water_cells
+    if not water:
+        return _Reached(1.0, 0.0)
+    return _Reached(reach / water, cut_off_at_edge(w.free, w.sea, w.area_mask) / water)
 
 
 def _fits(area_local: BaseGeometry, grid: GridParams, crs: CRS) -> bool:
     return cells_for(area_local, grid, crs) <= grid.max_cells
-
-
-def _share_reached(req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS, grid: GridParams) -> float:
-    water, reach = _load(req, area_input, area_local, crs, grid).world.water_cells
-    return reach / water if water else 1.0
 
 
 def _load(req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS, grid: GridParams) -> LoadedWorld:
@@ -261,5 +309,6 @@ def _load(req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, cr
             area_input.source, "the search area has no free water: it lies entirely on land or obstacles in the chart(s)"
         ) from None
     return LoadedWorld(
-        world=world, area_input=area_input, area_local=area_local, charts=charts, crs=crs, spec=spec, spec_margin_m=grid.margin_m
+        world=world, area_input=area_input, area_local=area_local, charts=charts, crs=crs, spec=spec, spec_margin_m=grid.margin_m,
+        part=req.part,
     )

@@ -55,6 +55,7 @@ from usvplan.io.gpx import GpxPlan, write_gpx
 from usvplan.io.inputs import (
     LoadedWorld,
     WorldRequest,
+    land_question,
     load_world,
 )
 from usvplan.io.tasks import PlanOutcome, PlanTask, TaskFailed, each_outcome
@@ -193,7 +194,7 @@ def _window_world(req: WorldRequest, split: LoadedWorld, around: BaseGeometry) -
 
 def tiled_warnings(r: TiledResult) -> tuple[str, ...]:
     """Where the joined plan falls short: clearance at the joins, straight joins, coverage under 99 %, water cut off."""
-    out = [f"{t.name}: {w}" for t in r.tiles for w in t.warnings] + list(cut_off_warnings(r.split_world.world))
+    out = [f"{t.name}: {w}" for t in r.tiles for w in t.warnings] + list(land_question(r.split_world)) + list(cut_off_warnings(r.split_world.world))
     safety = r.split_world.world.safety_m
     if r.joined.join_clearance_m < safety:
         out.append(f"a transit between tiles comes {r.joined.join_clearance_m:.1f} m from charted obstacles, under --safety {safety:g} m")
