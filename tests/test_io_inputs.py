@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -92,6 +93,23 @@ def test_a_second_bay_joining_farther_out_widens_the_grid_again_on_its_side(tmp_
     for margin in (minx - west, miny - south, north - maxy):
         assert margin == pytest.approx(1000.0, abs=20.0)
     assert any("margin widened to 1000 m, and to 5000 m on the east:" in n for n in loaded.notes)
+
+
+def test_a_part_whose_water_joins_beyond_every_margin_takes_the_whole_areas_grid(tmp_path: Path) -> None:
+    # As the first world, but the west wall reaches 12 km west of the area, beyond the widest margin
+    # (10 km): a part of a larger area (a vehicle's sector) may still widen to that area's grid.
+    walls = [WALLS[0], box(X0 - 12_000.0, Y0 + 1400.0, X0 + 2100.0, Y0 + 1600.0), box(X0 - 14_000.0, Y0 - 200.0, X0 - 13_900.0, Y0 - 100.0)]
+    req = WorldRequest(area=_write(tmp_path / "area.geojson", [AREA]), charts=(_write(tmp_path / "land.geojson", walls),),
+                       grid=GridParams(resolution_m=20.0, margin_m=250.0), safety_m=5.0)
+    water, reach = load_world(req).world.water_cells
+    assert reach < 0.85 * water
+    outer = (X0 - 13_000.0, Y0 - 250.0, X0 + 4250.0, Y0 + 3250.0)
+    loaded = load_world(dataclasses.replace(req, part=True, outer_bounds=outer))
+    water, reach = loaded.world.water_cells
+    assert reach >= 0.99 * water
+    west, south, east, north = loaded.spec.bounds
+    assert west == pytest.approx(outer[0], abs=20.0) and east == pytest.approx(outer[2], abs=20.0)
+    assert any("widened to the whole area's grid:" in n for n in loaded.notes)
 
 
 @pytest.mark.parametrize("land_share, questioned", [(0.6, False), (0.9, True)])

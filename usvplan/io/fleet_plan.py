@@ -173,7 +173,7 @@ def split_world_for(req: WorldRequest) -> LoadedWorld:
 def sub_request(req: WorldRequest, split: LoadedWorld, part: BaseGeometry, label: str) -> WorldRequest:
     """``req`` for a piece of the area (metres, the area's CRS): planned in that CRS, named ``area [label]``."""
     sub = AreaInput(source=f"{split.area_input.source} [{label}]", geometry=to_crs(part, split.crs, WGS84), crs=WGS84)
-    return dataclasses.replace(req, area_given=sub, crs=split.crs.to_wkt(), part=True)
+    return dataclasses.replace(req, area_given=sub, crs=split.crs.to_wkt(), part=True, outer_bounds=split.spec.bounds)
 
 
 def cut_frame(split: LoadedWorld, sweeps: Sequence[SweepParams]) -> SplitFrame:

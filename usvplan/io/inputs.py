@@ -63,6 +63,11 @@ class WorldRequest:
         The area is a part of the one the user gave (a vehicle's sector, a
         tile): whether its files are the right way round is asked of the
         whole area, not of a part that may be mostly land.
+    outer_bounds
+        For a part: the whole area's grid (west, south, east, north,
+        metres in ``crs``), to which the part's grid may be widened when
+        the wider margins do not join its water (the way round lies
+        beyond them, but on the whole area's grid).
     """
 
     area: str
@@ -75,6 +80,7 @@ class WorldRequest:
     area_crs: str | None = None
     area_given: AreaInput | None = None
     part: bool = False
+    outer_bounds: tuple[float, float, float, float] | None = None
 
     def __post_init__(self) -> None:
         require_non_negative(self.safety_m, "safety_m")
@@ -236,9 +242,27 @@ def _joining_grid(req: WorldRequest, area_input: AreaInput, area_local: BaseGeom
                 if got.share > best.share + CUT_OFF_SHARE:
                     kept, best = (grid, _how(kept[1] if kept is not None else None, margin, side)), got
                     break
+        outer = _to_outer(req.grid if kept is None else kept[0], area_local, req.outer_bounds)
+        if best.at_edge > CUT_OFF_SHARE and outer is not None and _fits(area_local, outer, crs):
+            got = trial(outer)
+            if got.share > best.share + CUT_OFF_SHARE:
+                kept = outer, "widened to the whole area's grid"
     except (GridTooLargeError, AreaOnLandError, FileInputError):
         pass
     return kept
+
+
+def _to_outer(base: GridParams, area_local: BaseGeometry, outer: tuple[float, float, float, float] | None) -> GridParams | None:
+    """``base`` widened on each side to reach ``outer`` (``None`` without one, or where it reaches no farther)."""
+    if outer is None:
+        return None
+    minx, miny, maxx, maxy = area_local.bounds
+    west, south, east, north = outer
+    need = (minx - west, miny - south, east - maxx, north - maxy)
+    reach = [base.margin_m + w for w in base.widen_m]
+    if all(n <= r for n, r in zip(need, reach)):
+        return None
+    return dataclasses.replace(base, widen_m=_four([max(n, r) - base.margin_m for n, r in zip(need, reach)]))
 
 
 def _how(before: str | None, margin: float, side: str | None) -> str:
