@@ -13,7 +13,7 @@ from pyproj import Transformer
 from shapely.geometry import box, mapping
 from shapely.geometry.base import BaseGeometry
 
-from usvplan.io.inputs import WorldRequest, load_world, world_warnings
+from usvplan.io.inputs import LoadedWorld, WorldRequest, load_world, world_warnings
 from usvplan.params import GridParams
 
 X0, Y0 = 500_000.0, 4_300_000.0
@@ -45,32 +45,35 @@ def _request(tmp_path: Path, max_cells: int) -> WorldRequest:
     return WorldRequest(area=area, charts=(land,), grid=GridParams(resolution_m=20.0, margin_m=250.0, max_cells=max_cells), safety_m=5.0)
 
 
+def _margins(loaded: LoadedWorld) -> tuple[float, float, float, float]:
+    """How far the grid reaches beyond the area on the west, south, east and north, metres."""
+    west, south, east, north = loaded.spec.bounds
+    minx, miny, maxx, maxy = loaded.area_local.bounds
+    return minx - west, miny - south, east - maxx, north - maxy
+
+
+def _reach_share(loaded: LoadedWorld) -> float:
+    water, reach = loaded.world.water_cells
+    return reach / water
+
+
 def test_the_grid_is_widened_on_the_one_side_where_the_water_joins(tmp_path: Path) -> None:
     # Every side widened by 1 km would exceed the budget; the west side alone fits.
     req = _request(tmp_path, max_cells=50_000)
-    narrow = load_world(req, widen=False)
-    water, reach = narrow.world.water_cells
-    assert reach < 0.85 * water
+    assert _reach_share(load_world(req, widen=False)) < 0.85
     loaded = load_world(req)
-    water, reach = loaded.world.water_cells
-    assert reach >= 0.99 * water
+    assert _reach_share(loaded) >= 0.99
     assert loaded.spec.cells <= 50_000
-    west, south, east, north = loaded.spec.bounds
-    minx, miny, maxx, maxy = loaded.area_local.bounds
-    assert minx - west >= 1000.0 - 20.0
-    for margin in (miny - south, east - maxx, north - maxy):
-        assert margin == pytest.approx(250.0, abs=20.0)
+    west, *others = _margins(loaded)
+    assert west >= 1000.0 - 20.0
+    assert others == pytest.approx([250.0] * 3, abs=20.0)
     assert any("on the west" in n for n in loaded.notes)
 
 
 def test_a_budget_that_allows_it_widens_every_side_as_before(tmp_path: Path) -> None:
     loaded = load_world(_request(tmp_path, max_cells=200_000))
-    water, reach = loaded.world.water_cells
-    assert reach >= 0.99 * water
-    west, south, east, north = loaded.spec.bounds
-    minx, miny, maxx, maxy = loaded.area_local.bounds
-    for margin in (minx - west, miny - south, east - maxx, north - maxy):
-        assert margin == pytest.approx(1000.0, abs=20.0)
+    assert _reach_share(loaded) >= 0.99
+    assert _margins(loaded) == pytest.approx([1000.0] * 4, abs=20.0)
     assert any("margin widened to 1000 m:" in n for n in loaded.notes)
 
 
@@ -81,17 +84,11 @@ def test_a_second_bay_joining_farther_out_widens_the_grid_again_on_its_side(tmp_
     walls = [*WALLS, box(X0 + 1900.0, Y0 + 1400.0, X0 + 7000.0, Y0 + 1600.0), box(X0 + 9000.0, Y0 - 200.0, X0 + 9100.0, Y0 - 100.0)]
     req = WorldRequest(area=_write(tmp_path / "area.geojson", [AREA]), charts=(_write(tmp_path / "land.geojson", walls),),
                        grid=GridParams(resolution_m=20.0, margin_m=250.0, max_cells=150_000), safety_m=5.0)
-    water, reach = load_world(req, widen=False).world.water_cells
-    assert reach < 0.6 * water
+    assert _reach_share(load_world(req, widen=False)) < 0.6
     loaded = load_world(req)
-    water, reach = loaded.world.water_cells
-    assert reach >= 0.99 * water
+    assert _reach_share(loaded) >= 0.99
     assert loaded.spec.cells <= 150_000
-    west, south, east, north = loaded.spec.bounds
-    minx, miny, maxx, maxy = loaded.area_local.bounds
-    assert east - maxx == pytest.approx(5000.0, abs=20.0)
-    for margin in (minx - west, miny - south, north - maxy):
-        assert margin == pytest.approx(1000.0, abs=20.0)
+    assert _margins(loaded) == pytest.approx([1000.0, 1000.0, 5000.0, 1000.0], abs=20.0)
     assert any("margin widened to 1000 m, and to 5000 m on the east:" in n for n in loaded.notes)
 
 
@@ -101,14 +98,11 @@ def test_a_part_whose_water_joins_beyond_every_margin_takes_the_whole_areas_grid
     walls = [WALLS[0], box(X0 - 12_000.0, Y0 + 1400.0, X0 + 2100.0, Y0 + 1600.0), box(X0 - 14_000.0, Y0 - 200.0, X0 - 13_900.0, Y0 - 100.0)]
     req = WorldRequest(area=_write(tmp_path / "area.geojson", [AREA]), charts=(_write(tmp_path / "land.geojson", walls),),
                        grid=GridParams(resolution_m=20.0, margin_m=250.0), safety_m=5.0)
-    water, reach = load_world(req).world.water_cells
-    assert reach < 0.85 * water
+    assert _reach_share(load_world(req)) < 0.85
     outer = (X0 - 13_000.0, Y0 - 250.0, X0 + 4250.0, Y0 + 3250.0)
     loaded = load_world(dataclasses.replace(req, part=True, outer_bounds=outer))
-    water, reach = loaded.world.water_cells
-    assert reach >= 0.99 * water
-    west, south, east, north = loaded.spec.bounds
-    assert west == pytest.approx(outer[0], abs=20.0) and east == pytest.approx(outer[2], abs=20.0)
+    assert _reach_share(loaded) >= 0.99
+    assert loaded.spec.bounds == pytest.approx(outer, abs=20.0)
     assert any("widened to the whole area's grid:" in n for n in loaded.notes)
 
 
