@@ -219,7 +219,8 @@ def _joining_grid(req: WorldRequest, area_input: AreaInput, area_local: BaseGeom
     (the water of a bay that joins the sea round one headland needs only
     that side). A margin that joins more is kept; wider ones are tried
     while water of the area is still cut off at the kept grid's edge (two
-    bays may join the sea round headlands at different distances).
+    bays may join the sea round headlands at different distances). Last,
+    a part of an area may take the whole area's grid (``outer_bounds``).
     """
     res = req.grid.resolution_m
     # One trial resolution for every margin, coarse enough for the widest
