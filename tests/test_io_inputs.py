@@ -106,6 +106,25 @@ def test_a_part_whose_water_joins_beyond_every_margin_takes_the_whole_areas_grid
     assert any("widened to the whole area's grid:" in n for n in loaded.notes)
 
 
+def test_water_the_vehicle_reaches_only_round_a_headland_beyond_the_grid_widens_it(tmp_path: Path) -> None:
+    # As the first world, with a gap of 40 m in the west wall inside the area: the water there is
+    # one (two free cells wide), but no cell of the gap keeps the safety distance, so the vehicle
+    # reaches the north-west only round the wall's end, 600 m west of the area.
+    walls = [WALLS[0], box(X0 - 600.0, Y0 + 1400.0, X0 + 1000.0, Y0 + 1600.0), box(X0 + 1040.0, Y0 + 1400.0, X0 + 2100.0, Y0 + 1600.0), WALLS[2]]
+    req = WorldRequest(area=_write(tmp_path / "area.geojson", [AREA]), charts=(_write(tmp_path / "land.geojson", walls),),
+                       grid=GridParams(resolution_m=20.0, margin_m=250.0), safety_m=5.0)
+    as_given = load_world(req, widen=False)
+    assert _reach_share(as_given) == 1.0
+    narrow = as_given.world
+    safe = int(np.count_nonzero(narrow.safe & narrow.area_mask))
+    assert np.count_nonzero(narrow.navigable_in_area) < 0.8 * safe
+    loaded = load_world(req)
+    wide = loaded.world
+    assert np.count_nonzero(wide.navigable_in_area) >= 0.99 * np.count_nonzero(wide.safe & wide.area_mask)
+    assert _margins(loaded) == pytest.approx([1000.0] * 4, abs=20.0)
+    assert any("margin widened to 1000 m:" in n for n in loaded.notes)
+
+
 @pytest.mark.parametrize("land_share, questioned", [(0.6, False), (0.9, True)])
 def test_an_area_is_questioned_as_on_land_only_when_land_is_most_of_it(tmp_path: Path, land_share: float, questioned: bool) -> None:
     # Land over the area's west part: 60 % is a box drawn round a coast, 90 % more like the files swapped.

@@ -11,6 +11,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
 from pyproj import CRS
 from shapely.geometry import box
 from shapely.geometry.base import BaseGeometry
@@ -20,6 +21,7 @@ from usvplan.crs import WGS84, parse_crs, utm_crs_for
 from usvplan.datum import Datum
 from usvplan.errors import AreaOnLandError, FileInputError, GridTooLargeError
 from usvplan.grid.components import cut_off_at_edge
+from usvplan.grid.dilate import edge_band
 from usvplan.grid.spec import GridSpec, cells_for, grid_spec_for
 from usvplan.io.charts import read_charts
 from usvplan.io.vector import AreaInput, read_area
@@ -126,24 +128,25 @@ def load_world(req: WorldRequest, widen: bool = True) -> LoadedWorld:
     """Read the area and charts and build the grid world.
 
     With ``widen``, when more than :data:`CUT_OFF_SHARE` of the area's
-    water is cut off from its sea on the grid, wider margins are tried
-    (:data:`WIDER_MARGINS_M`, within the cell budget): water of the area
-    that joins the rest round a headland beyond the margin is reachable for
-    a vessel, and the grid must show it. The margins are tried first on a
-    coarse grid (connectivity only, cheap); the smallest that joins the
-    water there is built at the asked resolution and kept if it reaches
-    more, and said in the world's notes.
+    water is cut off from its sea on the grid, or of its safe water from
+    where the vehicle can go (beyond channels narrower than twice the
+    safety distance), and some of it reaches the grid's edge, wider margins
+    are tried (:data:`WIDER_MARGINS_M`, within the cell budget): water of
+    the area that joins the rest round a headland beyond the margin is
+    reachable for a vessel, and the grid must show it. The margins are
+    tried first on a coarse grid (connectivity only, cheap); the one they
+    keep (:func:`_joining_grid`) is built at the asked resolution and kept
+    if it reaches more, and said in the world's notes.
     """
     area_input = read_area_of(req)
     crs = local_crs_for(area_input, req.crs)
     area_local = area_input.to(crs)
     loaded = _load(req, area_input, area_local, crs, req.grid)
-    water, reach = loaded.world.water_cells
-    if not widen or water == 0 or water - reach <= CUT_OFF_SHARE * water:
+    if not widen:
         return loaded
-    w = loaded.world
-    if cut_off_at_edge(w.free, w.sea, w.area_mask) <= CUT_OFF_SHARE * water:
-        # What is cut off lies inside the grid (a lagoon, a pond): no margin joins it.
+    here = _reached_on(loaded.world)
+    if here.at_edge <= CUT_OFF_SHARE and here.nav_at_edge <= CUT_OFF_SHARE:
+        # Nothing is cut off, or only inside the grid (a lagoon, a pond): no margin joins it.
         return loaded
     joining = _joining_grid(req, area_input, area_local, crs)
     if joining is None:
@@ -153,7 +156,9 @@ def load_world(req: WorldRequest, widen: bool = True) -> LoadedWorld:
         wider = _load(req, area_input, area_local, crs, grid)
     except GridTooLargeError:
         return loaded
-    gained = (wider.world.water_cells[1] - reach) * wider.spec.cell_area_m2
+    there = _reached_on(wider.world)
+    cell = wider.spec.cell_area_m2
+    gained = max(there.reach - here.reach, there.nav_reach - here.nav_reach) * cell
     if gained <= 0:
         return loaded
     note = f"grid {how}: {gained / 1e6:.3f} km2 of the area's water joins the rest only beyond the area"
@@ -236,21 +241,25 @@ def _joining_grid(req: WorldRequest, area_input: AreaInput, area_local: BaseGeom
     try:
         best = trial(coarse)
         for margin in (m for m in WIDER_MARGINS_M if m > req.grid.margin_m):
-            if kept is not None and best.at_edge <= CUT_OFF_SHARE:
+            if kept is not None and not _still_cut_off(best):
                 break
             for grid, side in _widenings(req.grid if kept is None else kept[0], margin, area_local, crs):
                 got = trial(grid)
-                if got.share > best.share + CUT_OFF_SHARE:
+                if got.score > best.score + CUT_OFF_SHARE:
                     kept, best = (grid, _how(kept[1] if kept is not None else None, margin, side)), got
                     break
         outer = _to_outer(req.grid if kept is None else kept[0], area_local, req.outer_bounds)
-        if best.at_edge > CUT_OFF_SHARE and outer is not None and _fits(area_local, outer, crs):
+        if _still_cut_off(best) and outer is not None and _fits(area_local, outer, crs):
             got = trial(outer)
-            if got.share > best.share + CUT_OFF_SHARE:
+            if got.score > best.score + CUT_OFF_SHARE:
                 kept = outer, "widened to the whole area's grid"
     except (GridTooLargeError, AreaOnLandError, FileInputError):
         pass
     return kept
+
+
+def _still_cut_off(r: _Reached) -> bool:
+    return r.at_edge > CUT_OFF_SHARE or r.nav_at_edge > CUT_OFF_SHARE
 
 
 def _to_outer(base: GridParams, area_local: BaseGeometry, outer: tuple[float, float, float, float] | None) -> GridParams | None:
@@ -300,18 +309,40 @@ def _four(values: list[float]) -> tuple[float, float, float, float]:
 
 @dataclass(frozen=True)
 class _Reached:
-    """How much of the area's water a trial grid joins to its sea, and how much of it is cut off at its edge (shares)."""
+    """How much of the area's water a grid joins to its sea, and of its safe water to where the vehicle can go (cells).
 
-    share: float
+    ``at_edge`` and ``nav_at_edge`` are the shares of each left out whose
+    water reaches the grid's edge, where a wider grid may join it.
+    """
+
+    water: int
+    reach: int
     at_edge: float
+    safe: int
+    nav_reach: int
+    nav_at_edge: float
+
+    @property
+    def score(self) -> float:
+        """The shares reached of the water and of the safe water, added."""
+        return (self.reach / self.water if self.water else 1.0) + (self.nav_reach / self.safe if self.safe else 1.0)
+
+
+def _reached_on(w: GridWorld) -> _Reached:
+    water, reach = w.water_cells
+    safe = int(np.count_nonzero(w.safe & w.area_mask))
+    # Safe water never reaches the grid's edge (the edge is a wall): the free band along it, added,
+    # says which safe water runs up to the edge.
+    to_edge = w.safe | (w.free & edge_band(w.spec, w.safety_m + w.spec.resolution))
+    return _Reached(
+        water=water, reach=reach, at_edge=cut_off_at_edge(w.free, w.sea, w.area_mask) / water if water else 0.0,
+        safe=safe, nav_reach=int(np.count_nonzero(w.navigable_in_area)),
+        nav_at_edge=cut_off_at_edge(to_edge, w.navigable, w.area_mask & w.safe) / safe if safe else 0.0,
+    )
 
 
 def _reached(req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS, grid: GridParams) -> _Reached:
-    w = _load(req, area_input, area_local, crs, grid).world
-    water, reach = w.water_cells
-    if not water:
-        return _Reached(1.0, 0.0)
-    return _Reached(reach / water, cut_off_at_edge(w.free, w.sea, w.area_mask) / water)
+    return _reached_on(_load(req, area_input, area_local, crs, grid).world)
 
 
 def _fits(area_local: BaseGeometry, grid: GridParams, crs: CRS) -> bool:
