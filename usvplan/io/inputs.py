@@ -331,14 +331,16 @@ class _Reached:
 def _reached_on(w: GridWorld) -> _Reached:
     water, reach = w.water_cells
     safe = int(np.count_nonzero(w.safe & w.area_mask))
-    # Safe water never reaches the grid's edge (the edge is a wall): the free band along it, added,
-    # says which safe water runs up to the edge.
-    to_edge = w.safe | (w.free & edge_band(w.spec, w.safety_m + w.spec.resolution))
-    return _Reached(
-        water=water, reach=reach, at_edge=cut_off_at_edge(w.free, w.sea, w.area_mask) / water if water else 0.0,
-        safe=safe, nav_reach=int(np.count_nonzero(w.navigable_in_area)),
-        nav_at_edge=cut_off_at_edge(to_edge, w.navigable, w.area_mask & w.safe) / safe if safe else 0.0,
-    )
+    nav_reach = int(np.count_nonzero(w.navigable_in_area))
+    # The labellings only where enough is left out to matter (they cost a pass over the whole grid).
+    at_edge = cut_off_at_edge(w.free, w.sea, w.area_mask) / water if water - reach > CUT_OFF_SHARE * water else 0.0
+    nav_at_edge = 0.0
+    if safe - nav_reach > CUT_OFF_SHARE * safe:
+        # Safe water never reaches the grid's edge (the edge is a wall): the free band along it, added,
+        # says which safe water runs up to the edge.
+        to_edge = w.safe | (w.free & edge_band(w.spec, w.safety_m + w.spec.resolution))
+        nav_at_edge = cut_off_at_edge(to_edge, w.navigable, w.area_mask & w.safe) / safe
+    return _Reached(water=water, reach=reach, at_edge=at_edge, safe=safe, nav_reach=nav_reach, nav_at_edge=nav_at_edge)
 
 
 def _reached(req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS, grid: GridParams) -> _Reached:
