@@ -13,7 +13,7 @@ then a least-squares fit of the overhead on the coast and on the area's own
 edge where it lies over water (lanes end there too).
 
 With ``--predict NAME,...`` (worlds of ``tests/data/builtin_worlds``, planned
-or not), it also predicts each one's ratio from its coast, edge and water
+or not, or GeoJSON search areas of your own, on the built-in coastline), it also predicts each one's ratio from its coast, edge and water
 alone, by the fit over the results' worlds (the predicted worlds left out of
 it): ratio = 1 + (fit's overhead) / (water / S), the area's water standing
 for A. It then needs no plan of them, so the prediction can be written down
@@ -47,7 +47,10 @@ S_KM = 0.283
 
 
 def area_of(name: str) -> Path | None:
-    """The world's search polygon, or ``None`` for a world that is not a coastline's (an ENC, the Dalian files)."""
+    """The world's search polygon (or ``name`` itself, a GeoJSON file), or ``None`` for a world that is not a
+    coastline's (an ENC, the Dalian files)."""
+    if name.endswith((".geojson", ".json")):
+        return Path(name)
     if name.startswith("builtin-"):
         return BUILTIN / f"{name.removeprefix('builtin-')}.geojson"
     path = WORLDS / name / "area.geojson"
@@ -57,7 +60,7 @@ def area_of(name: str) -> Path | None:
 def land_of(name: str, area_lonlat: Any, cache: dict[str, Any]) -> gpd.GeoSeries:
     """The land round the area, lon/lat: the world's file, or the built-in coastline clipped 0.05 degree beyond it
     (read and clipped as ``make_worlds.py`` makes the worlds' files)."""
-    if not name.startswith("builtin-"):
+    if (WORLDS / name / "land.gpkg").exists():
         return gpd.read_file(WORLDS / name / "land.gpkg").geometry
     if "parts" not in cache:
         parts = load_land("Gshhg")
@@ -121,7 +124,7 @@ def _print_predictions(names: list[str], per_coast: float, per_edge: float, cach
     for name in names:
         area_path = area_of(name)
         if area_path is None or not area_path.exists():
-            raise SystemExit(f"{name}: no search area of that name in {BUILTIN}")
+            raise SystemExit(f"{name}: no search area of that name in {BUILTIN}, nor such a GeoJSON file")
         coast, edge, water = coast_edge_water(name, area_path, cache)
         ratio = 1.0 + (per_coast * coast + per_edge * edge) / (water / S_KM)
         print(f"| {name} | {coast:.1f} | {edge:.1f} | {water:.1f} | {coast * S_KM / water:.2f} | {ratio:.2f} |")
