@@ -22,7 +22,10 @@ before they are planned.
 Usage::
 
     python benchmarks/bench_global.py --layouts cells --out benchmarks/results/global.json
-    python benchmarks/bench_coast.py [--results benchmarks/results/global.json ...] [--predict builtin-aland,...]
+    python benchmarks/bench_coast.py [--results RESULTS.json ...] [--predict builtin-aland,my_area.geojson,...]
+
+Without ``--results``, the fit is over the fifteen worlds of ``global.json``
+and ``global_builtin.json``, as in ``docs/benchmarks.md``.
 
 Figures are quoted in ``docs/benchmarks.md``.
 """
@@ -80,7 +83,9 @@ def coast_edge_water(name: str, area_path: Path, cache: dict[str, Any]) -> tuple
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--results", type=Path, nargs="+", default=[ROOT / "benchmarks/results/global.json"])
+    # The fit of docs/benchmarks.md: the fifteen coastline worlds of these two runs.
+    ap.add_argument("--results", type=Path, nargs="+",
+                    default=[ROOT / "benchmarks/results/global.json", ROOT / "benchmarks/results/global_builtin.json"])
     ap.add_argument("--predict", default="", help="comma-separated worlds to predict, left out of the fit")
     args = ap.parse_args()
     predict = [name for name in args.predict.split(",") if name]
