@@ -125,6 +125,21 @@ def test_water_the_vehicle_reaches_only_round_a_headland_beyond_the_grid_widens_
     assert any("margin widened to 1000 m:" in n for n in loaded.notes)
 
 
+def test_a_channel_too_narrow_for_the_trial_grid_is_tried_at_the_asked_resolution(tmp_path: Path) -> None:
+    # The north-west of the first world closed in by land beyond the area, but for a channel 15 m
+    # wide north to the grid's edge and on: it holds a column of the 20 m cells' centres and none of
+    # the 40 m trial grid's, where the water would look cut off inside the grid (a lagoon). Round the
+    # land's west end, 1.5 km west of the area, it joins the rest.
+    north = [box(X0 - 1500.0, Y0 + 3010.0, X0 + 1025.0, Y0 + 3600.0), box(X0 + 1040.0, Y0 + 3010.0, X0 + 1900.0, Y0 + 3600.0)]
+    walls = [*WALLS, *north, box(X0 - 1500.0, Y0 + 1600.0, X0 - 10.0, Y0 + 3600.0)]
+    req = WorldRequest(area=_write(tmp_path / "area.geojson", [AREA]), charts=(_write(tmp_path / "land.geojson", walls),),
+                       grid=GridParams(resolution_m=20.0, margin_m=250.0), safety_m=5.0)
+    assert _reach_share(load_world(req, widen=False)) < 0.85
+    loaded = load_world(req)
+    assert _reach_share(loaded) >= 0.99
+    assert any("margin widened to 2500 m:" in n for n in loaded.notes)
+
+
 @pytest.mark.parametrize("land_share, questioned", [(0.6, False), (0.9, True)])
 def test_an_area_is_questioned_as_on_land_only_when_land_is_most_of_it(tmp_path: Path, land_share: float, questioned: bool) -> None:
     # Land over the area's west part: 60 % is a box drawn round a coast, 90 % more like the files swapped.

@@ -148,7 +148,7 @@ def load_world(req: WorldRequest, widen: bool = True) -> LoadedWorld:
     if here.at_edge <= CUT_OFF_SHARE and here.nav_at_edge <= CUT_OFF_SHARE:
         # Nothing is cut off, or only inside the grid (a lagoon, a pond): no margin joins it.
         return loaded
-    joining = _joining_grid(req, area_input, area_local, crs)
+    joining = _joining_grid(req, area_input, area_local, crs, here)
     if joining is None:
         return loaded
     grid, how = joining
@@ -216,7 +216,9 @@ def world_warnings(loaded: LoadedWorld) -> tuple[str, ...]:
 _SIDE_NAMES = ("west", "south", "east", "north")
 
 
-def _joining_grid(req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS) -> tuple[GridParams, str] | None:
+def _joining_grid(
+    req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS, here: _Reached
+) -> tuple[GridParams, str] | None:
     """The smallest wider grid that joins the most of the area's water to its sea, tried on a coarse grid, and how it was widened.
 
     Each margin of :data:`WIDER_MARGINS_M` is tried on every side first;
@@ -226,6 +228,9 @@ def _joining_grid(req: WorldRequest, area_input: AreaInput, area_local: BaseGeom
     while water of the area is still cut off at the kept grid's edge (two
     bays may join the sea round headlands at different distances). Last,
     a part of an area may take the whole area's grid (``outer_bounds``).
+    Where the coarse grid does not see the water cut off that the asked
+    one does (``here``: a spit of land narrower than its cells), the
+    trials are made at the asked resolution.
     """
     res = req.grid.resolution_m
     # One trial resolution for every margin, coarse enough for the widest
@@ -240,6 +245,8 @@ def _joining_grid(req: WorldRequest, area_input: AreaInput, area_local: BaseGeom
     kept: tuple[GridParams, str] | None = None
     try:
         best = trial(coarse)
+        if _still_cut_off(here) and not _still_cut_off(best):
+            coarse, best = dataclasses.replace(coarse, resolution_m=res, max_cells=req.grid.max_cells), here
         for margin in (m for m in WIDER_MARGINS_M if m > req.grid.margin_m):
             if kept is not None and not _still_cut_off(best):
                 break
