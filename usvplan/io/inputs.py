@@ -229,15 +229,10 @@ def _joining_grid(
     bays may join the sea round headlands at different distances). Last,
     a part of an area may take the whole area's grid (``outer_bounds``).
     Where the coarse grid does not see the water cut off that the asked
-    one does (``here``: a spit of land narrower than its cells), the
-    trials are made at the asked resolution.
+    one does (``here``: a channel to the grid's edge narrower than its
+    cells), the trials are made at the asked resolution.
     """
-    res = req.grid.resolution_m
-    # One trial resolution for every margin, coarse enough for the widest
-    # (connectivity only: a channel it closes is found again at full resolution).
-    cells = cells_for(area_local, dataclasses.replace(req.grid, margin_m=max(WIDER_MARGINS_M)), crs)
-    coarse_res = res * max(2.0, math.ceil(math.sqrt(cells / COARSE_TRIAL_CELLS)))
-    coarse = dataclasses.replace(req.grid, resolution_m=coarse_res, max_cells=4 * COARSE_TRIAL_CELLS)
+    coarse = _trial_grid(req.grid, area_local, crs)
 
     def trial(grid: GridParams) -> _Reached:
         return _reached(req, area_input, area_local, crs, dataclasses.replace(coarse, margin_m=grid.margin_m, widen_m=grid.widen_m))
@@ -246,7 +241,7 @@ def _joining_grid(
     try:
         best = trial(coarse)
         if _still_cut_off(here) and not _still_cut_off(best):
-            coarse, best = dataclasses.replace(coarse, resolution_m=res, max_cells=req.grid.max_cells), here
+            coarse, best = req.grid, here
         for margin in (m for m in WIDER_MARGINS_M if m > req.grid.margin_m):
             if kept is not None and not _still_cut_off(best):
                 break
@@ -280,6 +275,14 @@ def _to_outer(base: GridParams, area_local: BaseGeometry, outer: tuple[float, fl
     if all(n <= r for n, r in zip(need, reach)):
         return None
     return dataclasses.replace(base, widen_m=_four([max(n, r) - base.margin_m for n, r in zip(need, reach)]))
+
+
+def _trial_grid(grid: GridParams, area_local: BaseGeometry, crs: CRS) -> GridParams:
+    """The coarse grid the margins are tried on: one resolution for all, coarse enough for the widest
+    (connectivity only: a channel it closes is found again at full resolution)."""
+    cells = cells_for(area_local, dataclasses.replace(grid, margin_m=max(WIDER_MARGINS_M)), crs)
+    res = grid.resolution_m * max(2.0, math.ceil(math.sqrt(cells / COARSE_TRIAL_CELLS)))
+    return dataclasses.replace(grid, resolution_m=res, max_cells=4 * COARSE_TRIAL_CELLS)
 
 
 def _how(before: str | None, margin: float, side: str | None) -> str:
