@@ -10,7 +10,8 @@ built-in coastline. Each is planned as ``usvplan plan`` plans it (S =
 here from the land polygons as read from the file (for the built-in
 coastline, from ``roaring-landmask``'s own copy, not the plan's cache):
 clearance as a vector distance, coverage as the water inside the route's
-search band.
+search band. A fleet of three on held-out Åland, whose water joins only
+round an island beyond the area, must reach that water in every sector.
 """
 
 from __future__ import annotations
@@ -150,3 +151,23 @@ def test_the_tight_stretches_as_sailed_are_measured_on_the_files_land(planned: P
     assert 0.0 < sc.sailed.max_deviation_m <= 2.5 * m.turn_radius_m
     warned = any("tight stretch" in w for w in mission_warnings(m))
     assert warned == (sc.nearer_than(SAFETY) > 0)
+
+
+def test_a_fleet_reaches_the_water_that_joins_only_round_an_island_beyond_the_area(builtin_cache: Path, tmp_path: Path) -> None:
+    # Held-out Åland (stop 26): the area's water is in two systems that join only round an island
+    # 9 km east of it. Each vehicle's sector must find that way too, or call its water unreachable.
+    import json
+
+    from usvplan.cli import main
+
+    area = BUILTIN / "aland.geojson"
+    out = tmp_path / "fleet"
+    args = ["plan", str(area), "--chart", "builtin:gshhg", "-r", "40", "--spacing", str(S), "--vehicles", "3", "--no-map", "--out", str(out)]
+    assert main(args) == 0
+    fleet = json.loads((out / "report.json").read_text())["fleet"]
+    loaded = load_world(WorldRequest(area=str(area), charts=("builtin:gshhg",), grid=GridParams(40.0, 220.0), safety_m=SAFETY))
+    water = loaded.area_local.difference(_land("builtin-aland", loaded)).area
+    # All but what lies up channels too narrow for the vehicle at 40 m cells (1.1 % in the single plan).
+    assert fleet["union_water_km2"] * 1e6 >= 0.97 * water
+    assert fleet["union_water_km2"] * 1e6 == pytest.approx(loaded.world.stats().reachable_water_m2, rel=0.02)
+    assert fleet["union_coverage_pct"] >= 99.0
