@@ -19,11 +19,10 @@ from shapely.geometry.base import BaseGeometry
 
 from usvplan import __version__
 from usvplan.crs import WGS84, to_crs, transformer
-from usvplan.fleet import cut_off_m2, cut_off_warnings
+from usvplan.fleet import cut_off_m2
 from usvplan.geometry import Points
-from usvplan.io.fleet_plan import FleetResult
+from usvplan.io.fleet_plan import FleetResult, whole_area_warnings
 from usvplan.io.geojson import STYLE, dumps, feature_collection
-from usvplan.io.inputs import land_question
 from usvplan.report import rounded
 from usvplan.world import GridWorld
 
@@ -125,7 +124,7 @@ def fleet_report(result: FleetResult, runtime_s: float) -> FleetReport:
 def fleet_warnings(result: FleetResult) -> tuple[str, ...]:
     """Where the fleet's plan falls short: the whole area mostly land (the files swapped?), out of balance, the union's
     coverage below 99 %, water cut off from the sea."""
-    out = list(land_question(result.split_world)) + list(cut_off_warnings(result.split_world.world))
+    out = list(whole_area_warnings(result.split_world))
     if result.imbalance > 1.1:
         out.append(f"the vehicles' search times differ by {result.imbalance:.2f} x (longest / shortest), more than 1.1")
     if result.union.percent < 99.0:

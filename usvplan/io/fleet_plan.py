@@ -36,6 +36,7 @@ from usvplan.fleet import (
     SplitFrame,
     UnionCoverage,
     assigned,
+    cut_off_warnings,
     effort_rate_m2_h,
     fleet_union,
     frame_of,
@@ -49,6 +50,7 @@ from usvplan.grid.spec import coarser_to_fit
 from usvplan.io.inputs import (
     LoadedWorld,
     WorldRequest,
+    land_question,
     load_world,
     local_crs_for,
     read_area_of,
@@ -168,6 +170,12 @@ def split_world_for(req: WorldRequest) -> LoadedWorld:
     crs = local_crs_for(area_input, req.crs)
     grid = dataclasses.replace(coarser_to_fit(area_input.to(crs), req.grid, crs, SPLIT_CELLS), max_cells=4 * SPLIT_CELLS)
     return load_world(dataclasses.replace(req, area_given=area_input, crs=crs.to_wkt(), grid=grid))
+
+
+def whole_area_warnings(split: LoadedWorld) -> tuple[str, ...]:
+    """What is asked of the whole area split into parts, not of each part: mostly land (the files swapped?),
+    water cut off from its sea."""
+    return land_question(split) + cut_off_warnings(split.world)
 
 
 def sub_request(req: WorldRequest, split: LoadedWorld, part: BaseGeometry, label: str) -> WorldRequest:

@@ -40,7 +40,6 @@ from usvplan.errors import GridTooLargeError, UsvplanError
 from usvplan.fleet import (
     SplitFrame,
     cut_off_m2,
-    cut_off_warnings,
     split_water,
     unreachable_water,
     without,
@@ -49,13 +48,12 @@ from usvplan.geometry import XY, Points
 from usvplan.grid.spec import cells_for, coarser_to_fit, fitting_resolution
 from usvplan.io.atomic import OutputSet
 from usvplan.io.fleet_files import write_parts_map
-from usvplan.io.fleet_plan import cut_frame, sub_request
+from usvplan.io.fleet_plan import cut_frame, sub_request, whole_area_warnings
 from usvplan.io.geojson import STYLE, dumps, feature_collection
 from usvplan.io.gpx import GpxPlan, write_gpx
 from usvplan.io.inputs import (
     LoadedWorld,
     WorldRequest,
-    land_question,
     load_world,
 )
 from usvplan.io.tasks import PlanOutcome, PlanTask, TaskFailed, each_outcome
@@ -194,7 +192,7 @@ def _window_world(req: WorldRequest, split: LoadedWorld, around: BaseGeometry) -
 
 def tiled_warnings(r: TiledResult) -> tuple[str, ...]:
     """Where the joined plan falls short: clearance at the joins, straight joins, coverage under 99 %, water cut off."""
-    out = [f"{t.name}: {w}" for t in r.tiles for w in t.warnings] + list(land_question(r.split_world)) + list(cut_off_warnings(r.split_world.world))
+    out = [f"{t.name}: {w}" for t in r.tiles for w in t.warnings] + list(whole_area_warnings(r.split_world))
     safety = r.split_world.world.safety_m
     if r.joined.join_clearance_m < safety:
         out.append(f"a transit between tiles comes {r.joined.join_clearance_m:.1f} m from charted obstacles, under --safety {safety:g} m")
