@@ -271,7 +271,7 @@ def _to_outer(base: GridParams, area_local: BaseGeometry, outer: tuple[float, fl
     minx, miny, maxx, maxy = area_local.bounds
     west, south, east, north = outer
     need = (minx - west, miny - south, east - maxx, north - maxy)
-    reach = [base.margin_m + w for w in base.widen_m]
+    reach = _reach_of(base)
     if all(n <= r for n, r in zip(need, reach)):
         return None
     return dataclasses.replace(base, widen_m=_four([max(n, r) - base.margin_m for n, r in zip(need, reach)]))
@@ -297,7 +297,7 @@ def _how(before: str | None, margin: float, side: str | None) -> str:
 def _widenings(base: GridParams, margin: float, area_local: BaseGeometry, crs: CRS) -> list[tuple[GridParams, str | None]]:
     """Grids reaching ``margin`` beyond the area, no side less far than ``base``'s, that fit the cell budget:
     every side (``None``), else each side alone (its name)."""
-    reach = [base.margin_m + w for w in base.widen_m]
+    reach = _reach_of(base)
     everywhere = dataclasses.replace(base, margin_m=margin, widen_m=_four([max(r - margin, 0.0) for r in reach]))
     if _fits(area_local, everywhere, crs):
         return [(everywhere, None)]
@@ -310,6 +310,11 @@ def _widenings(base: GridParams, margin: float, area_local: BaseGeometry, crs: C
             if _fits(area_local, grid, crs):
                 out.append((grid, name))
     return out
+
+
+def _reach_of(grid: GridParams) -> list[float]:
+    """How far the grid reaches beyond the area on the west, south, east and north, metres."""
+    return [grid.margin_m + w for w in grid.widen_m]
 
 
 def _four(values: list[float]) -> tuple[float, float, float, float]:
