@@ -22,6 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import geopandas as gpd
+import numpy as np
+import numpy.typing as npt
 import pytest
 import shapely
 from shapely.geometry import LineString
@@ -53,18 +55,25 @@ def _area_and_chart(name: str) -> tuple[Path, str]:
     return WORLDS / name / "area.geojson", str(WORLDS / name / "land.gpkg")
 
 
-def _land(name: str, loaded: LoadedWorld) -> BaseGeometry:
-    """The land as its source has it, in the plan's CRS: not the grid world's copy."""
-    if not name.startswith("builtin-"):
-        return shapely.union_all(gpd.read_file(WORLDS / name / "land.gpkg").to_crs(loaded.crs).geometry.values)
+@pytest.fixture(scope="module")
+def gshhg_land() -> tuple[npt.NDArray[np.object_], shapely.STRtree]:
+    """``roaring-landmask``'s own GSHHG polygons and their index, read once for the module (4 to 5 s)."""
     pytest.importorskip("roaring_landmask")
     from roaring_landmask import LandmaskProvider, Shapes
 
     parts = shapely.get_parts(shapely.from_wkb(Shapes.wkb(LandmaskProvider.Gshhg)))
+    return parts, shapely.STRtree(parts)
+
+
+def _land(name: str, loaded: LoadedWorld, request: pytest.FixtureRequest) -> BaseGeometry:
+    """The land as its source has it, in the plan's CRS: not the grid world's copy."""
+    if not name.startswith("builtin-"):
+        return shapely.union_all(gpd.read_file(WORLDS / name / "land.gpkg").to_crs(loaded.crs).geometry.values)
+    parts, tree = request.getfixturevalue("gshhg_land")
     x0, y0, x1, y1 = gpd.read_file(_area_and_chart(name)[0]).total_bounds
     # Clipped well beyond the grid (0.1 degree): the continents are single polygons of millions of vertices.
     clip = shapely.box(x0 - 0.1, y0 - 0.1, x1 + 0.1, y1 + 0.1)
-    near = shapely.intersection(parts[shapely.STRtree(parts).query(clip)], clip)
+    near = shapely.intersection(parts[tree.query(clip)], clip)
     return shapely.union_all(gpd.GeoSeries(near, crs="EPSG:4326").to_crs(loaded.crs).values)
 
 
@@ -100,7 +109,7 @@ def planned(request: pytest.FixtureRequest) -> Planned:
     area, chart = _area_and_chart(name)
     loaded = load_world(WorldRequest(area=str(area), charts=(chart,), grid=GridParams(20.0, 220.0), safety_m=SAFETY))
     mission = plan_mission(loaded.world, loaded.area_local, MissionParams(sweep=SweepParams(spacing_m=S)))
-    return Planned(name, loaded, mission, _land(name, loaded))
+    return Planned(name, loaded, mission, _land(name, loaded, request))
 
 
 def test_the_route_keeps_the_safety_distance_from_the_files_land(planned: Planned) -> None:
@@ -153,7 +162,9 @@ def test_the_tight_stretches_as_sailed_are_measured_on_the_files_land(planned: P
     assert warned == (sc.nearer_than(SAFETY) > 0)
 
 
-def test_a_fleet_reaches_the_water_that_joins_only_round_an_island_beyond_the_area(builtin_cache: Path, tmp_path: Path) -> None:
+def test_a_fleet_reaches_the_water_that_joins_only_round_an_island_beyond_the_area(
+    builtin_cache: Path, tmp_path: Path, request: pytest.FixtureRequest
+) -> None:
     # Held-out Åland (stop 26): the area's water is in two systems that join only round an island
     # 9 km east of it. Each vehicle's sector must find that way too, or call its water unreachable.
     import json
@@ -166,7 +177,7 @@ def test_a_fleet_reaches_the_water_that_joins_only_round_an_island_beyond_the_ar
     assert main(args) == 0
     fleet = json.loads((out / "report.json").read_text())["fleet"]
     loaded = load_world(WorldRequest(area=str(area), charts=("builtin:gshhg",), grid=GridParams(40.0, 220.0), safety_m=SAFETY))
-    water = loaded.area_local.difference(_land("builtin-aland", loaded)).area
+    water = loaded.area_local.difference(_land("builtin-aland", loaded, request)).area
     # All but what lies up channels too narrow for the vehicle at 40 m cells (1.1 % in the single plan).
     assert fleet["union_water_km2"] * 1e6 >= 0.97 * water
     assert fleet["union_water_km2"] * 1e6 == pytest.approx(loaded.world.stats().reachable_water_m2, rel=0.02)
