@@ -70,11 +70,12 @@ def test_the_grid_is_widened_on_the_one_side_where_the_water_joins(tmp_path: Pat
     assert any("on the west" in n for n in loaded.notes)
 
 
-def test_a_budget_that_allows_it_widens_every_side_as_before(tmp_path: Path) -> None:
+def test_a_grid_widened_on_every_side_is_brought_back_where_the_way_round_does_not_need_it(tmp_path: Path) -> None:
+    # The budget allows 1 km on every side, which is tried first; the way round is west alone.
     loaded = load_world(_request(tmp_path, max_cells=200_000))
     assert _reach_share(loaded) >= 0.99
-    assert _margins(loaded) == pytest.approx([1000.0] * 4, abs=20.0)
-    assert any("margin widened to 1000 m:" in n for n in loaded.notes)
+    assert _margins(loaded) == pytest.approx([1000.0, 250.0, 250.0, 250.0], abs=20.0)
+    assert any("margin widened to 1000 m on the west:" in n for n in loaded.notes)
 
 
 def test_a_second_bay_joining_farther_out_widens_the_grid_again_on_its_side(tmp_path: Path) -> None:
@@ -88,8 +89,32 @@ def test_a_second_bay_joining_farther_out_widens_the_grid_again_on_its_side(tmp_
     loaded = load_world(req)
     assert _reach_share(loaded) >= 0.99
     assert loaded.spec.cells <= 150_000
-    assert _margins(loaded) == pytest.approx([1000.0, 1000.0, 5000.0, 1000.0], abs=20.0)
-    assert any("margin widened to 1000 m, and to 5000 m on the east:" in n for n in loaded.notes)
+    assert _margins(loaded) == pytest.approx([1000.0, 250.0, 5000.0, 250.0], abs=20.0)
+    assert any("margin widened to 5000 m on the east, and to 1000 m on the west:" in n for n in loaded.notes)
+
+
+def test_a_small_bay_cut_off_is_looked_for_beyond_the_grid_above_the_floor(tmp_path: Path) -> None:
+    # A bay of 6.7 ha in the area's north-east, walled but for a channel north past the grid's edge
+    # whose walls end 600 m north of the area: less than 1 % of the area's 12 km2 of water, more
+    # than the 5 ha floor. Round the walls' ends it joins the rest; only the north needs widening.
+    walls = [
+        box(X0 + 2960.0, Y0 + 2660.0, X0 + 3020.0, Y0 + 3600.0),
+        box(X0 + 3260.0, Y0 + 2660.0, X0 + 3320.0, Y0 + 3600.0),
+        box(X0 + 2960.0, Y0 + 2660.0, X0 + 3320.0, Y0 + 2720.0),
+        # Islets far off, so that no wall ends at the chart's edge (carried on beyond it as an extract's).
+        box(X0 - 3000.0, Y0 - 200.0, X0 - 2900.0, Y0 - 100.0),
+        box(X0 + 100.0, Y0 + 9000.0, X0 + 200.0, Y0 + 9100.0),
+    ]
+    req = WorldRequest(area=_write(tmp_path / "area.geojson", [AREA]), charts=(_write(tmp_path / "land.geojson", walls),),
+                       grid=GridParams(resolution_m=20.0, margin_m=250.0), safety_m=5.0)
+    as_given = load_world(req, widen=False)
+    water, reach = as_given.world.water_cells
+    cut_m2 = (water - reach) * as_given.spec.cell_area_m2
+    assert 50_000.0 < cut_m2 < 0.01 * water * as_given.spec.cell_area_m2
+    loaded = load_world(req)
+    assert _reach_share(loaded) == 1.0
+    assert _margins(loaded) == pytest.approx([250.0, 250.0, 250.0, 1000.0], abs=20.0)
+    assert any("margin widened to 1000 m on the north:" in n for n in loaded.notes)
 
 
 def test_a_part_whose_water_joins_beyond_every_margin_takes_the_whole_areas_grid(tmp_path: Path) -> None:
@@ -121,8 +146,8 @@ def test_water_the_vehicle_reaches_only_round_a_headland_beyond_the_grid_widens_
     loaded = load_world(req)
     wide = loaded.world
     assert np.count_nonzero(wide.navigable_in_area) >= 0.99 * np.count_nonzero(wide.safe & wide.area_mask)
-    assert _margins(loaded) == pytest.approx([1000.0] * 4, abs=20.0)
-    assert any("margin widened to 1000 m:" in n for n in loaded.notes)
+    assert _margins(loaded) == pytest.approx([1000.0, 250.0, 250.0, 250.0], abs=20.0)
+    assert any("margin widened to 1000 m on the west:" in n for n in loaded.notes)
 
 
 def test_a_channel_too_narrow_for_the_trial_grid_is_tried_at_the_asked_resolution(tmp_path: Path) -> None:
@@ -137,7 +162,9 @@ def test_a_channel_too_narrow_for_the_trial_grid_is_tried_at_the_asked_resolutio
     assert _reach_share(load_world(req, widen=False)) < 0.85
     loaded = load_world(req)
     assert _reach_share(loaded) >= 0.99
-    assert any("margin widened to 2500 m:" in n for n in loaded.notes)
+    # North past the land's north side (600 m out), then west round its end.
+    assert _margins(loaded) == pytest.approx([2500.0, 250.0, 250.0, 1000.0], abs=20.0)
+    assert any("margin widened to 2500 m on the west, and to 1000 m on the north:" in n for n in loaded.notes)
 
 
 @pytest.mark.parametrize("land_share, questioned", [(0.6, False), (0.9, True)])

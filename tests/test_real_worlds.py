@@ -11,11 +11,15 @@ here from the land polygons as read from the file (for the built-in
 coastline, from ``roaring-landmask``'s own copy, not the plan's cache):
 clearance as a vector distance, coverage as the water inside the route's
 search band. A fleet of three on held-out Åland, whose water joins only
-round an island beyond the area, must reach that water in every sector.
+round an island beyond the area, must reach that water in every sector; and
+where a small share of the water is reached only round land beyond one side
+(the skerry world, held-out Stockholm), the widened grid must reach what a
+far wider one does.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -182,3 +186,22 @@ def test_a_fleet_reaches_the_water_that_joins_only_round_an_island_beyond_the_ar
     assert fleet["union_water_km2"] * 1e6 >= 0.97 * water
     assert fleet["union_water_km2"] * 1e6 == pytest.approx(loaded.world.stats().reachable_water_m2, rel=0.02)
     assert fleet["union_coverage_pct"] >= 99.0
+
+
+@pytest.mark.parametrize("name", ["skerry", "builtin-stockholm-inner"])
+def test_the_widened_grid_reaches_what_a_far_wider_one_does(name: str, request: pytest.FixtureRequest) -> None:
+    # Each leaves 0.1 to 0.15 km2 of its safe water out of reach on the default grid, less than
+    # 1 % of it, that the vehicle reaches round land beyond one side. The widened grid, cut back
+    # to the sides it needs, must let the vehicle reach as much as a grid 5 km wider on every side.
+    if name.startswith("builtin-"):
+        request.getfixturevalue("builtin_cache")
+    area, chart = _area_and_chart(name)
+    req = WorldRequest(area=str(area), charts=(chart,), grid=GridParams(20.0, 220.0), safety_m=SAFETY)
+    far = load_world(dataclasses.replace(req, grid=GridParams(20.0, 5220.0)), widen=False).world
+    as_given = load_world(req, widen=False).world
+    loaded = load_world(req)
+    reached = int(np.count_nonzero(loaded.world.navigable_in_area))
+    cell = loaded.spec.cell_area_m2
+    assert (reached - np.count_nonzero(as_given.navigable_in_area)) * cell > 50_000.0
+    assert reached == pytest.approx(np.count_nonzero(far.navigable_in_area), abs=2)
+    assert loaded.spec.cells < 0.5 * far.spec.cells

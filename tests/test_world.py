@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -13,9 +14,9 @@ from usvplan.errors import AreaOnLandError, GridTooLargeError
 from usvplan.grid.dilate import dilate_mask, near_within, turnable
 from usvplan.grid.spec import grid_spec_for
 from usvplan.params import GridParams
-from usvplan.world import ObstacleSet
+from usvplan.world import ObstacleSet, build_world, cropped
 
-from .conftest import LOCAL_CRS
+from .conftest import LOCAL_CRS, vector_chart
 
 
 def centres(world):  # type: ignore[no-untyped-def]
@@ -219,3 +220,26 @@ def test_grid_values_follow_the_paper(tiny_world) -> None:  # type: ignore[no-un
     assert set(np.unique(g)) == {0, 1}
     assert g[w.spec.rowcol(15, 15)].item() == 0
     assert g[w.spec.rowcol(50, 30)].item() == 1
+
+
+@pytest.mark.parametrize("widen", [(30.0, 0.0, 0.0, 0.0), (0.0, 12.0, 40.0, 7.0)])
+def test_a_crop_of_a_wider_world_is_the_world_built_on_the_narrower_grid(widen: tuple[float, float, float, float]) -> None:
+    # Islands near and across the narrower grid's edges, a wall, and a partial chart coverage:
+    # the crop must hold what building on the narrower grid holds, cell for cell.
+    area = box(0, 0, 100, 60)
+    chart = vector_chart(
+        obstacles=[Point(30, 30).buffer(8), box(-14, 20, -6, 28), box(95, 55, 120, 70)],
+        walls=[LineString([(50, -20), (50, 10)])],
+        coverage=box(-60, -60, 160, 110),
+    )
+    narrow = GridParams(resolution_m=1.0, margin_m=10.0)
+    wide = dataclasses.replace(narrow, widen_m=widen)
+    big = build_world(area, [chart], grid_spec_for(area, wide, LOCAL_CRS), 3.0)
+    spec = grid_spec_for(area, narrow, LOCAL_CRS)
+    expected = build_world(area, [chart], spec, 3.0)
+    got = cropped(big, spec)
+    assert got.spec == spec
+    for name in ("free", "nodata", "area_mask", "sea", "safe", "navigable"):
+        assert np.array_equal(getattr(got, name), getattr(expected, name)), name
+    with pytest.raises(ValueError):
+        cropped(expected, grid_spec_for(area, wide, LOCAL_CRS))

@@ -28,6 +28,7 @@ arrive already warped onto it by their reader (:mod:`usvplan.io.raster`).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from functools import cached_property
@@ -337,6 +338,30 @@ def build_world(
         safety_m=safety,
         obstacles=obstacles,
         clearance=clearance,
+    )
+
+
+def cropped(world: GridWorld, spec: GridSpec) -> GridWorld:
+    """``world`` on a grid that lies inside its own, cells aligned: what the narrower grid would hold.
+
+    What needs no chart is redone on the crop: the sea labelled again and
+    the band along the new edge made unsafe. Water that coastline lines
+    cut off on the wider grid stays land, so a crop never joins more than
+    the narrower grid would. Cheap (labellings only): for trying narrower
+    grids without reading and rasterising the charts again.
+    """
+    big = world.spec
+    c0 = int(round((spec.west - big.west) / big.resolution))
+    r0 = int(round((big.north - spec.north) / big.resolution))
+    if spec.resolution != big.resolution or c0 < 0 or r0 < 0 or r0 + spec.rows > big.rows or c0 + spec.cols > big.cols:
+        raise ValueError("the crop's grid must lie inside the world's, at its resolution")
+    win = (slice(r0, r0 + spec.rows), slice(c0, c0 + spec.cols))
+    free, area_mask = world.free[win], world.area_mask[win]
+    obstacles = world.obstacles
+    mask = None if obstacles.mask is None else obstacles.mask[win]
+    return dataclasses.replace(
+        world, spec=spec, free=free, nodata=world.nodata[win], area_mask=area_mask, sea=component_in(free, area_mask),
+        safe=world.safe[win] & ~edge_band(spec, world.safety_m), obstacles=dataclasses.replace(obstacles, mask=mask),
     )
 
 

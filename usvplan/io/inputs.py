@@ -32,7 +32,7 @@ from usvplan.params import (
     require_at_most,
     require_non_negative,
 )
-from usvplan.world import GridWorld, build_world
+from usvplan.world import GridWorld, build_world, cropped
 
 
 @dataclass(frozen=True)
@@ -99,7 +99,6 @@ class LoadedWorld:
     charts: list[Chart]
     crs: CRS
     spec: GridSpec
-    spec_margin_m: float = 0.0
     notes: tuple[str, ...] = ()
     part: bool = False
 
@@ -116,19 +115,24 @@ def local_crs_for(area: AreaInput, crs: str | None) -> CRS:
     return utm_crs_for(c.x, c.y)
 
 
-#: Water of the area cut off from its sea on the grid, above this share, has the grid widened to look for a way round.
+#: Water of the area cut off from its sea on the grid, above this share or :data:`CUT_OFF_M2`, has the grid widened
+#: to look for a way round.
 CUT_OFF_SHARE = 0.01
+#: ... or above this much water, square metres: on a large area 1 % can be a whole bay.
+CUT_OFF_M2 = 50_000.0
 #: Margins tried, metres, when it is (each only if the grid stays within the cell budget).
 WIDER_MARGINS_M = (1000.0, 2500.0, 5000.0, 10000.0)
 #: Cells of the coarse grid the margins are tried on.
 COARSE_TRIAL_CELLS = 1_000_000
+#: Where the coarse grid misleads, the margins are tried at the asked resolution if its widest grid has no more cells.
+ASKED_TRIAL_CELLS = 4_000_000
 
 
 def load_world(req: WorldRequest, widen: bool = True) -> LoadedWorld:
     """Read the area and charts and build the grid world.
 
     With ``widen``, when more than :data:`CUT_OFF_SHARE` of the area's
-    water is cut off from its sea on the grid, or of its safe water from
+    water (or more than :data:`CUT_OFF_M2`) is cut off from its sea on the grid, or of its safe water from
     where the vehicle can go (beyond channels narrower than twice the
     safety distance), and some of it reaches the grid's edge, wider margins
     are tried (:data:`WIDER_MARGINS_M`, within the cell budget): water of
@@ -144,11 +148,13 @@ def load_world(req: WorldRequest, widen: bool = True) -> LoadedWorld:
     loaded = _load(req, area_input, area_local, crs, req.grid)
     if not widen:
         return loaded
-    here = _reached_on(loaded.world)
-    if here.at_edge <= CUT_OFF_SHARE and here.nav_at_edge <= CUT_OFF_SHARE:
+    water, _ = loaded.world.water_cells
+    share = min(CUT_OFF_SHARE, CUT_OFF_M2 / max(water * loaded.spec.cell_area_m2, 1.0))
+    here = _reached_on(loaded.world, share)
+    if not here.cut_off(share):
         # Nothing is cut off, or only inside the grid (a lagoon, a pond): no margin joins it.
         return loaded
-    joining = _joining_grid(req, area_input, area_local, crs, here)
+    joining = _joining_grid(req, area_input, area_local, crs, here, share)
     if joining is None:
         return loaded
     grid, how = joining
@@ -156,7 +162,7 @@ def load_world(req: WorldRequest, widen: bool = True) -> LoadedWorld:
         wider = _load(req, area_input, area_local, crs, grid)
     except GridTooLargeError:
         return loaded
-    there = _reached_on(wider.world)
+    there = _reached_on(wider.world, share)
     cell = wider.spec.cell_area_m2
     gained = max(there.reach - here.reach, there.nav_reach - here.nav_reach) * cell
     if gained <= 0:
@@ -217,7 +223,7 @@ _SIDE_NAMES = ("west", "south", "east", "north")
 
 
 def _joining_grid(
-    req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS, here: _Reached
+    req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS, here: _Reached, share: float
 ) -> tuple[GridParams, str] | None:
     """The smallest wider grid that joins the most of the area's water to its sea, tried on a coarse grid, and how it was widened.
 
@@ -226,42 +232,77 @@ def _joining_grid(
     (the water of a bay that joins the sea round one headland needs only
     that side). A margin that joins more is kept; wider ones are tried
     while water of the area is still cut off at the kept grid's edge (two
-    bays may join the sea round headlands at different distances). Last,
-    a part of an area may take the whole area's grid (``outer_bounds``).
-    Where the coarse grid does not see the water cut off that the asked
+    bays may join the sea round headlands at different distances); then
+    each side is brought back as near as it can be (:func:`_trimmed`).
+    Last, a part of an area may take the whole area's grid (``outer_bounds``).
+    Where the coarse grid does not show the water cut off that the asked
     one does (``here``: a channel to the grid's edge narrower than its
-    cells), the trials are made at the asked resolution.
+    cells, or narrow channels it closes), the trials are made at the asked
+    resolution (if it sees nothing cut off, or the widest grid at the asked
+    resolution is within :data:`ASKED_TRIAL_CELLS`). ``share``: of the
+    area's water, what is enough to matter (:data:`CUT_OFF_SHARE`,
+    :data:`CUT_OFF_M2`).
     """
     coarse = _trial_grid(req.grid, area_local, crs)
+    asked_widest = dataclasses.replace(req.grid, margin_m=max(WIDER_MARGINS_M), max_cells=ASKED_TRIAL_CELLS)
+
+    def on_trial(grid: GridParams) -> GridParams:
+        return dataclasses.replace(coarse, margin_m=grid.margin_m, widen_m=grid.widen_m)
 
     def trial(grid: GridParams) -> _Reached:
-        return _reached(req, area_input, area_local, crs, dataclasses.replace(coarse, margin_m=grid.margin_m, widen_m=grid.widen_m))
+        return _reached_on(_load(req, area_input, area_local, crs, on_trial(grid)).world, share)
 
-    kept: tuple[GridParams, str] | None = None
+    kept: GridParams | None = None
     try:
         best = trial(coarse)
-        if _still_cut_off(here) and not _still_cut_off(best):
+        if abs(best.score - here.score) > share and (not best.cut_off(share) or _fits(area_local, asked_widest, crs)):
+            # The coarse grid does not show what the asked one cuts off: it misses a channel narrower
+            # than its cells to the grid's edge, or closes channels the asked one keeps open.
             coarse, best = req.grid, here
         for margin in (m for m in WIDER_MARGINS_M if m > req.grid.margin_m):
-            if kept is not None and not _still_cut_off(best):
+            if kept is not None and not best.cut_off(share):
                 break
-            for grid, side in _widenings(req.grid if kept is None else kept[0], margin, area_local, crs):
+            for grid in _widenings(req.grid if kept is None else kept, margin, area_local, crs):
                 got = trial(grid)
-                if got.score > best.score + CUT_OFF_SHARE:
-                    kept, best = (grid, _how(kept[1] if kept is not None else None, margin, side)), got
+                if got.score > best.score + share:
+                    kept, best = grid, got
                     break
-        outer = _to_outer(req.grid if kept is None else kept[0], area_local, req.outer_bounds)
-        if _still_cut_off(best) and outer is not None and _fits(area_local, outer, crs):
+        if kept is not None:
+            kept = _trimmed(req.grid, kept, _load(req, area_input, area_local, crs, on_trial(kept)).world, area_local, crs, share)
+        outer = _to_outer(req.grid if kept is None else kept, area_local, req.outer_bounds)
+        if best.cut_off(share) and outer is not None and _fits(area_local, outer, crs):
             got = trial(outer)
-            if got.score > best.score + CUT_OFF_SHARE:
-                kept = outer, "widened to the whole area's grid"
+            if got.score > best.score + share:
+                return outer, "widened to the whole area's grid"
     except (GridTooLargeError, AreaOnLandError, FileInputError):
         pass
+    return None if kept is None else (kept, _how(req.grid, kept))
+
+
+def _trimmed(base: GridParams, kept: GridParams, wide: GridWorld, area_local: BaseGeometry, crs: CRS, share: float) -> GridParams:
+    """``kept`` with each side brought back as near the area as it can be while joining as much water.
+
+    A margin is widened on every side where the budget allows, but the way
+    round usually lies beyond one or two sides (the Adriatic's north-west
+    corner): the others only add cells to every stage. Each side in turn
+    tries its reach before widening, then each wider margin short of its
+    kept one, and takes the first at which the grid joins as much of the
+    area's water, within a quarter of ``share``. The narrower grids are crops of
+    ``wide``, the world on the kept grid at the trials' resolution.
+    """
+    score = _reached_on(wide, share).score
+    low = _reach_of(base)
+    for k in range(4):
+        reach = _reach_of(kept)
+        for r in (x for x in (low[k], *WIDER_MARGINS_M) if low[k] <= x < reach[k]):
+            widen = [x - base.margin_m for x in reach]
+            widen[k] = r - base.margin_m
+            grid = dataclasses.replace(base, widen_m=_four(widen))
+            sub = grid_spec_for(area_local, dataclasses.replace(grid, resolution_m=wide.spec.resolution, max_cells=wide.spec.cells), crs)
+            if _reached_on(cropped(wide, sub), share).score >= score - share / 4:
+                kept = grid
+                break
     return kept
-
-
-def _still_cut_off(r: _Reached) -> bool:
-    return r.at_edge > CUT_OFF_SHARE or r.nav_at_edge > CUT_OFF_SHARE
 
 
 def _to_outer(base: GridParams, area_local: BaseGeometry, outer: tuple[float, float, float, float] | None) -> GridParams | None:
@@ -285,30 +326,34 @@ def _trial_grid(grid: GridParams, area_local: BaseGeometry, crs: CRS) -> GridPar
     return dataclasses.replace(grid, resolution_m=res, max_cells=4 * COARSE_TRIAL_CELLS)
 
 
-def _how(before: str | None, margin: float, side: str | None) -> str:
-    """How the grid was widened, said in the world's notes."""
-    if side is None:
-        return f"margin widened to {margin:g} m"
-    if before is None:
-        return f"margin widened to {margin:g} m on the {side}"
-    return f"{before}, and to {margin:g} m on the {side}"
+def _how(base: GridParams, grid: GridParams) -> str:
+    """How ``grid`` reaches farther than ``base``, said in the world's notes."""
+    low, reach = _reach_of(base), _reach_of(grid)
+    by_reach: dict[float, list[str]] = {}
+    for name, lo, r in zip(_SIDE_NAMES, low, reach):
+        if r > lo:
+            by_reach.setdefault(r, []).append(name)
+    if len(by_reach) == 1 and len(next(iter(by_reach.values()))) == 4:
+        return f"margin widened to {next(iter(by_reach)):g} m"
+    said = [f"{r:g} m on the {' and '.join(names)}" for r, names in sorted(by_reach.items(), reverse=True)]
+    return "margin widened to " + ", and to ".join(said)
 
 
-def _widenings(base: GridParams, margin: float, area_local: BaseGeometry, crs: CRS) -> list[tuple[GridParams, str | None]]:
+def _widenings(base: GridParams, margin: float, area_local: BaseGeometry, crs: CRS) -> list[GridParams]:
     """Grids reaching ``margin`` beyond the area, no side less far than ``base``'s, that fit the cell budget:
-    every side (``None``), else each side alone (its name)."""
+    every side, else each side alone."""
     reach = _reach_of(base)
-    everywhere = dataclasses.replace(base, margin_m=margin, widen_m=_four([max(r - margin, 0.0) for r in reach]))
+    everywhere = dataclasses.replace(base, widen_m=_four([max(r, margin) - base.margin_m for r in reach]))
     if _fits(area_local, everywhere, crs):
-        return [(everywhere, None)]
-    out: list[tuple[GridParams, str | None]] = []
-    for k, name in enumerate(_SIDE_NAMES):
+        return [everywhere]
+    out: list[GridParams] = []
+    for k in range(4):
         if reach[k] < margin:
             widen = list(base.widen_m)
             widen[k] = margin - base.margin_m
             grid = dataclasses.replace(base, widen_m=_four(widen))
             if _fits(area_local, grid, crs):
-                out.append((grid, name))
+                out.append(grid)
     return out
 
 
@@ -337,29 +382,29 @@ class _Reached:
     nav_reach: int
     nav_at_edge: float
 
+    def cut_off(self, share: float) -> bool:
+        """Whether more than ``share`` of the water, or of the safe water, is left out and reaches the grid's edge."""
+        return self.at_edge > share or self.nav_at_edge > share
+
     @property
     def score(self) -> float:
         """The shares reached of the water and of the safe water, added."""
         return (self.reach / self.water if self.water else 1.0) + (self.nav_reach / self.safe if self.safe else 1.0)
 
 
-def _reached_on(w: GridWorld) -> _Reached:
+def _reached_on(w: GridWorld, share: float) -> _Reached:
     water, reach = w.water_cells
     safe = int(np.count_nonzero(w.safe & w.area_mask))
     nav_reach = int(np.count_nonzero(w.navigable_in_area))
-    # The labellings only where enough is left out to matter (they cost a pass over the whole grid).
-    at_edge = cut_off_at_edge(w.free, w.sea, w.area_mask) / water if water - reach > CUT_OFF_SHARE * water else 0.0
+    # The labellings only where more than ``share`` is left out (they cost a pass over the whole grid).
+    at_edge = cut_off_at_edge(w.free, w.sea, w.area_mask) / water if water - reach > share * water else 0.0
     nav_at_edge = 0.0
-    if safe - nav_reach > CUT_OFF_SHARE * safe:
+    if safe - nav_reach > share * safe:
         # Safe water never reaches the grid's edge (the edge is a wall): the free band along it, added,
         # says which safe water runs up to the edge.
         to_edge = w.safe | (w.free & edge_band(w.spec, w.safety_m + w.spec.resolution))
         nav_at_edge = cut_off_at_edge(to_edge, w.navigable, w.area_mask & w.safe) / safe
     return _Reached(water=water, reach=reach, at_edge=at_edge, safe=safe, nav_reach=nav_reach, nav_at_edge=nav_at_edge)
-
-
-def _reached(req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS, grid: GridParams) -> _Reached:
-    return _reached_on(_load(req, area_input, area_local, crs, grid).world)
 
 
 def _fits(area_local: BaseGeometry, grid: GridParams, crs: CRS) -> bool:
@@ -382,6 +427,6 @@ def _load(req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, cr
             area_input.source, "the search area has no free water: it lies entirely on land or obstacles in the chart(s)"
         ) from None
     return LoadedWorld(
-        world=world, area_input=area_input, area_local=area_local, charts=charts, crs=crs, spec=spec, spec_margin_m=grid.margin_m,
+        world=world, area_input=area_input, area_local=area_local, charts=charts, crs=crs, spec=spec,
         part=req.part,
     )
