@@ -19,10 +19,12 @@ from usvplan.coverage import MissedPatch
 from usvplan.crs import WGS84, grid_bearing_of_true_north, transformer
 from usvplan.io.inputs import LoadedWorld, load_world
 from usvplan.io.mapplot import (
+    _OUT_OF_REACH,
     DPI,
     LONG_SIDE_PX,
     TOO_NEAR_LABEL,
     MapDrawing,
+    _classes,
     draw_map,
     fill_tail,
     format_dm,
@@ -63,6 +65,7 @@ def expected_legend(m: Mission, d: MapDrawing) -> set[str]:
         "water searched": m.coverage.covered.any(),
         "water missed": m.coverage.missed.any(),
         "water cut off": (w.free & ~w.sea & ~m.coverage.covered & ~m.coverage.missed).any(),
+        "water out of the vehicle's reach": (w.sea & w.area_mask & ~m.coverage.covered & ~m.coverage.missed).any(),
         "no chart": w.nodata.any(),
         "small missed patch": d.circled > 0,
         "transit": bool(transit_legs(m.plan)),
@@ -325,6 +328,23 @@ def test_no_chart_in_the_legend_of_a_tall_world_with_nodata(tiny_world: WorldFac
     assert d.layout.figsize[1] * DPI == LONG_SIDE_PX
     # At 4.5 degrees from its zone's central meridian on the equator: the equator is labelled without a letter.
     assert "0°00'" in d.graticule[1] and all(s.endswith("E") for s in d.graticule[0])
+
+
+def test_water_out_of_reach_is_drawn_as_such_not_as_water_outside_the_area(tiny_world: WorldFactory) -> None:
+    # A wall across the area with a gap of 10 m, less than twice the safety distance: the basin east
+    # of it is the area's water, joined to its sea, that the vehicle cannot reach.
+    area = box(0, 0, 1000, 600)
+    wall = [box(600, -200, 620, 300), box(600, 310, 620, 800)]
+    world = tiny_world(area, obstacles=wall, resolution=5.0, margin=60.0, safety=10.0)
+    m = plan_mission(world, area, MissionParams(sweep=SweepParams(spacing_m=100.0)))
+    assert m.coverage.out_of_reach_m2 > 100_000.0
+    classes = _classes(m)
+    out_of_reach = classes == _OUT_OF_REACH
+    assert out_of_reach.sum() * world.spec.cell_area_m2 == pytest.approx(m.coverage.out_of_reach_m2, rel=0.01)
+    assert not (out_of_reach & ~world.area_mask).any()
+    d = draw_map(m, "tiny")
+    assert "water out of the vehicle's reach" in d.legend
+    assert set(d.legend) == expected_legend(m, d)
 
 
 # --- a NOAA ENC ----------------------------------------------------------

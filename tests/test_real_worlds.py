@@ -5,7 +5,8 @@ The worlds are in ``tests/data/worlds`` (source and licence in its README):
 were drawn after the layout's constants were set and never used to set
 one; ``builtin-ha-long`` (Ha Long Bay's karst islets, from
 ``tests/data/builtin_worlds``) was drawn later still and is planned on the
-built-in coastline. Each is planned as ``usvplan plan`` plans it (S =
+built-in coastline, as are two tidal rivers drawn at stop 27, the Dart (a
+winding ria 150 to 400 m wide) and the lower Elbe (a river with islands). Each is planned as ``usvplan plan`` plans it (S =
 283 m, 20 m cells, safety 20 m), and what the report says is recomputed
 here from the land polygons as read from the file (for the built-in
 coastline, from ``roaring-landmask``'s own copy, not the plan's cache):
@@ -47,10 +48,10 @@ S = 283.0
 SAFETY = 20.0
 
 #: Issue 9's bound on route length over A/S for each world's kind.
-BOUND = {"cyclades": 1.15, "turku": 1.9, "builtin-ha-long": 1.15}
-#: Where the plan is over that bound today (A/S ratio measured at stop 25): the test is then an
-#: expected failure, strict, so that it says so when the bound is met.
-OVER_BOUND = {"builtin-ha-long": 1.34}
+BOUND = {"cyclades": 1.15, "turku": 1.9, "builtin-ha-long": 1.15, "builtin-dart": 1.15, "builtin-lower-elbe": 1.15}
+#: Where the plan is over that bound today (A/S ratio measured at stop 25, for the rivers at stop
+#: 27): the test is then an expected failure, strict, so that it says so when the bound is met.
+OVER_BOUND = {"builtin-ha-long": 1.34, "builtin-dart": 1.65, "builtin-lower-elbe": 1.39}
 
 
 def _area_and_chart(name: str) -> tuple[Path, str]:

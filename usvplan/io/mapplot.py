@@ -2,7 +2,7 @@
 
 Drawn with matplotlib's object interface on an Agg canvas (no pyplot, no
 global backend, no screen): the chart (land, water searched, water missed,
-water cut off, no data), a latitude/longitude graticule labelled in degrees
+water cut off, water out of the vehicle's reach, no data), a latitude/longitude graticule labelled in degrees
 and minutes, the search area, the planned lanes with their numbers, the
 route with its transits, gap-filling legs and ways round obstacles met, the
 missed patches (small ones circled so they show at the map's scale), the
@@ -48,17 +48,18 @@ LONG_SIDE_PX = 1600
 _MAX_IMAGE = 1600
 
 # Map classes and their colours.
-_LAND, _SEARCHED, _MISSED, _CUT_OFF, _NODATA, _OUTSIDE = range(6)
-_COLOURS = ["#d9c89e", "#9ecae1", "#e31a1c", "#6a7f99", "#bdbdbd", "#deebf7"]
+_LAND, _SEARCHED, _MISSED, _CUT_OFF, _NODATA, _OUTSIDE, _OUT_OF_REACH = range(7)
+_COLOURS = ["#d9c89e", "#9ecae1", "#e31a1c", "#6a7f99", "#bdbdbd", "#deebf7", "#9e9ac8"]
 _CLASS_LABELS = {
     _LAND: "land, obstacles",
     _SEARCHED: "water searched",
     _MISSED: "water missed",
     _CUT_OFF: "water cut off",
+    _OUT_OF_REACH: "water out of the vehicle's reach",
     _OUTSIDE: "water outside the area",
     _NODATA: "no chart",
 }
-_CLASS_ORDER = (_LAND, _SEARCHED, _MISSED, _CUT_OFF, _OUTSIDE, _NODATA)
+_CLASS_ORDER = (_LAND, _SEARCHED, _MISSED, _CUT_OFF, _OUT_OF_REACH, _OUTSIDE, _NODATA)
 
 # Styles of the route's parts.
 _ROUTE = "#08306b"
@@ -321,6 +322,9 @@ def _classes(m: Mission) -> npt.NDArray[np.uint8]:
     cls = np.full(free.shape, _OUTSIDE, dtype=np.uint8)
     cls[free] = _CUT_OFF
     cls[w.sea[pick]] = _OUTSIDE
+    # The area's water joined to its sea that the route neither searched nor missed: the vehicle cannot
+    # reach it (beyond channels narrower than twice the safety distance), as the report says.
+    cls[(w.sea & w.area_mask)[pick]] = _OUT_OF_REACH
     cls[m.coverage.covered[pick]] = _SEARCHED
     cls[missed[pick]] = _MISSED
     cls[~free & ~nodata] = _LAND
