@@ -26,9 +26,14 @@ class LayoutWorld:
 
 
 def layout_world(name: str) -> LayoutWorld:
-    """``tests/data/worlds/<name>`` loaded at 20 m cells, safety 20 m, with the layout's finder and target (S/2 footprint)."""
-    folder = ROOT / "tests/data/worlds" / name
-    req = WorldRequest(area=str(folder / "area.geojson"), charts=(str(folder / "land.gpkg"),), grid=GridParams(resolution_m=20.0), safety_m=20.0)
+    """``tests/data/worlds/<name>`` (or ``builtin-<name>``: ``tests/data/builtin_worlds/<name>.geojson`` on the built-in
+    coastline) loaded at 20 m cells, safety 20 m, with the layout's finder and target (S/2 footprint)."""
+    if name.startswith("builtin-"):
+        area, chart = str(ROOT / "tests/data/builtin_worlds" / f"{name.removeprefix('builtin-')}.geojson"), "builtin:gshhg"
+    else:
+        folder = ROOT / "tests/data/worlds" / name
+        area, chart = str(folder / "area.geojson"), str(folder / "land.gpkg")
+    req = WorldRequest(area=area, charts=(chart,), grid=GridParams(resolution_m=20.0), safety_m=20.0)
     loaded = load_world(req)
     world = loaded.world
     finder = PathFinder(FollowGrid(world.spec, world.navigable, edge_band_m=world.safety_m))
