@@ -13,7 +13,13 @@ from pyproj import Transformer
 from shapely.geometry import box, mapping
 from shapely.geometry.base import BaseGeometry
 
-from usvplan.io.inputs import LoadedWorld, WorldRequest, load_world, world_warnings
+from usvplan.io.inputs import (
+    LAND_SHARE,
+    LoadedWorld,
+    WorldRequest,
+    load_world,
+    world_warnings,
+)
 from usvplan.params import GridParams
 
 X0, Y0 = 500_000.0, 4_300_000.0
@@ -167,9 +173,10 @@ def test_a_channel_too_narrow_for_the_trial_grid_is_tried_at_the_asked_resolutio
     assert any("margin widened to 2500 m on the west, and to 1000 m on the north:" in n for n in loaded.notes)
 
 
-@pytest.mark.parametrize("land_share, questioned", [(0.6, False), (0.9, True)])
+@pytest.mark.parametrize("land_share, questioned", [(0.6, False), (0.9, False), (0.97, True)])
 def test_an_area_is_questioned_as_on_land_only_when_land_is_most_of_it(tmp_path: Path, land_share: float, questioned: bool) -> None:
-    # Land over the area's west part: 60 % is a box drawn round a coast, 90 % more like the files swapped.
+    # Land over the area's west part: 60 % is a box drawn round a coast, 90 % one round a river,
+    # 97 % more like the files swapped.
     land = box(X0 - 1000.0, Y0 - 1000.0, X0 + 4000.0 * land_share, Y0 + 4000.0)
     req = WorldRequest(area=_write(tmp_path / "area.geojson", [AREA]), charts=(_write(tmp_path / "land.geojson", [land]),),
                        grid=GridParams(resolution_m=20.0, margin_m=250.0), safety_m=5.0)
@@ -182,21 +189,24 @@ def test_an_area_is_questioned_as_on_land_only_when_land_is_most_of_it(tmp_path:
 def test_a_fleets_sector_mostly_on_land_is_not_asked_but_an_area_mostly_on_land_is(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from usvplan.cli import main
 
-    # Land over the area's south-west, 68 % of it, leaving water along its north and east sides:
-    # not asked of the whole area; however the two sectors split that water, one of them is
-    # about 80 % land. Islets far off put the whole area within the chart's extent.
-    land = [box(X0 - 1000.0, Y0 - 1000.0, X0 + 3400.0, Y0 + 2400.0), box(X0 + 6000.0, Y0 + 6000.0, X0 + 6100.0, Y0 + 6100.0)]
+    # Land over all of the area but a block of water in its north-west corner, 93 % of it: not asked
+    # of the whole area; the two sectors split that water across it, and the eastern one is over
+    # 95 % land. Islets far off put the whole area within the chart's extent.
+    land = [box(X0 - 1000.0, Y0 - 1000.0, X0 + 5000.0, Y0 + 2400.0), box(X0 + 1400.0, Y0 + 2400.0, X0 + 5000.0, Y0 + 4000.0),
+            box(X0 + 6000.0, Y0 + 6000.0, X0 + 6100.0, Y0 + 6100.0)]
     area, chart = _write(tmp_path / "area.geojson", [AREA]), _write(tmp_path / "land.geojson", land)
     args = ["plan", area, "--chart", chart, "--spacing", "200", "--resolution", "20", "--vehicles", "2", "--no-map"]
     assert main([*args, "--out", str(tmp_path / "fleet")]) == 0
     report = json.loads((tmp_path / "fleet" / "report.json").read_text())
     lands = [json.loads((tmp_path / "fleet" / v / "report.json").read_text())["grid"]["land_m2"] for v in ("usv1", "usv2")]
     areas = [json.loads((tmp_path / "fleet" / v / "report.json").read_text())["grid"]["area_m2"] for v in ("usv1", "usv2")]
-    assert max(la / a for la, a in zip(lands, areas)) > 0.75
+    assert AREA.difference(shapely.union_all(land)).area > (1.0 - LAND_SHARE) * AREA.area
+    assert max(la / a for la, a in zip(lands, areas)) > LAND_SHARE
     assert not [w for w in report["warnings"] if "right way round" in w]
     assert "right way round" not in capsys.readouterr().err
-    # An area 87 % land (water along its north side alone): the fleet asks once, of the whole area.
-    most = _write(tmp_path / "most.geojson", [box(X0 - 1000.0, Y0 - 1000.0, X0 + 5000.0, Y0 + 2600.0), land[1]])
+    # An area 98.5 % land (water in a block 600 m by 300 m in its north-west corner): the fleet asks once, of the whole area.
+    most = _write(tmp_path / "most.geojson", [box(X0 - 1000.0, Y0 - 1000.0, X0 + 5000.0, Y0 + 2700.0),
+                                              box(X0 + 600.0, Y0 + 2700.0, X0 + 5000.0, Y0 + 4000.0), land[2]])
     code = main(["plan", area, "--chart", most, "--spacing", "200", "--resolution", "20", "--vehicles", "2", "--no-map", "--out", str(tmp_path / "most")])
     err = capsys.readouterr().err
     assert code in (0, 3), err

@@ -181,9 +181,10 @@ def read_area_of(req: WorldRequest) -> AreaInput:
 
 
 #: Shares of the area above which the world warns: land (or obstacles), no chart data, beyond a vector chart's data.
-#: Land: a box drawn round a coast is often half land (held-out Stockholm 50 %, a Bergen box 58 %), where the
+#: Land: a box drawn round a coast is often half land (held-out Stockholm 50 %, a Bergen box 58 %), and round
+#: a river or an estuary most of it (held-out: the lower Elbe 76 %, the Thames 79 %, the Dart 91 %), where the
 #: files given the wrong way round (the area the chart's land) make it nearly all of it.
-LAND_SHARE, NODATA_SHARE, BEYOND_SHARE = 0.75, 0.05, 0.05
+LAND_SHARE, NODATA_SHARE, BEYOND_SHARE = 0.95, 0.05, 0.05
 
 
 def land_question(loaded: LoadedWorld) -> tuple[str, ...]:
