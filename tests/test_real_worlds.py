@@ -206,3 +206,12 @@ def test_the_widened_grid_reaches_what_a_far_wider_one_does(name: str, request: 
     assert (reached - np.count_nonzero(as_given.navigable_in_area)) * cell > 50_000.0
     assert reached == pytest.approx(np.count_nonzero(far.navigable_in_area), abs=2)
     assert loaded.spec.cells < 0.5 * far.spec.cells
+    # The widened world is a crop of the one its sides were cut back from: it must be the world built
+    # on its grid from the files, cell for cell.
+    west, south, east, north = loaded.spec.bounds
+    minx, miny, maxx, maxy = loaded.area_local.bounds
+    widen = (minx - west - 220.0, miny - south - 220.0, east - maxx - 220.0, north - maxy - 220.0)
+    built = load_world(dataclasses.replace(req, grid=dataclasses.replace(req.grid, widen_m=widen)), widen=False)
+    assert built.spec == loaded.spec
+    for mask in ("free", "nodata", "area_mask", "sea", "safe", "navigable"):
+        assert np.array_equal(getattr(built.world, mask), getattr(loaded.world, mask)), mask

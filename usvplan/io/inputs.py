@@ -157,9 +157,9 @@ def load_world(req: WorldRequest, widen: bool = True) -> LoadedWorld:
     joining = _joining_grid(req, area_input, area_local, crs, here, share)
     if joining is None:
         return loaded
-    grid, how = joining
+    grid, how, wide = joining
     try:
-        wider = _load(req, area_input, area_local, crs, grid)
+        wider = _load(req, area_input, area_local, crs, grid) if wide is None else _crop_of(wide, grid)
     except GridTooLargeError:
         return loaded
     there = _reached_on(wider.world, share)
@@ -223,10 +223,23 @@ def world_warnings(loaded: LoadedWorld) -> tuple[str, ...]:
 _SIDE_NAMES = ("west", "south", "east", "north")
 
 
+def _crop_of(wide: LoadedWorld, grid: GridParams) -> LoadedWorld:
+    """The world on ``grid`` as a crop of ``wide``, a wider one at the same resolution (see :func:`_joining_grid`)."""
+    spec = grid_spec_for(wide.area_local, grid, wide.crs)
+    return dataclasses.replace(wide, world=cropped(wide.world, spec), spec=spec)
+
+
+def _crops_exactly(loaded: LoadedWorld) -> bool:
+    """Whether a crop of the world is the world built on the narrower grid: vector charts whose lines enclose no land
+    (where they do, water they cut off on the narrower grid would be land there; a raster is warped onto each grid)."""
+    return all(isinstance(c, VectorChart) and not c.lines_enclose_land for c in loaded.charts)
+
+
 def _joining_grid(
     req: WorldRequest, area_input: AreaInput, area_local: BaseGeometry, crs: CRS, here: _Reached, share: float
-) -> tuple[GridParams, str] | None:
-    """The smallest wider grid that joins the most of the area's water to its sea, tried on a coarse grid, and how it was widened.
+) -> tuple[GridParams, str, LoadedWorld | None] | None:
+    """The smallest wider grid that joins the most of the area's water to its sea, tried on a coarse grid, how it was
+    widened, and the wider world it was cut back from where that is at the asked resolution and crops exactly.
 
     Each margin of :data:`WIDER_MARGINS_M` is tried on every side first;
     where that grid would exceed the cell budget, on one side at a time
@@ -247,13 +260,21 @@ def _joining_grid(
     coarse = _trial_grid(req.grid, area_local, crs)
     asked_widest = dataclasses.replace(req.grid, margin_m=max(WIDER_MARGINS_M), max_cells=ASKED_TRIAL_CELLS)
 
-    def on_trial(grid: GridParams) -> GridParams:
-        return dataclasses.replace(coarse, margin_m=grid.margin_m, widen_m=grid.widen_m)
+    last: dict[GridParams, LoadedWorld] = {}
+
+    def loaded_on(grid: GridParams) -> LoadedWorld:
+        # The last trial's world is kept: the kept grid is most often the last tried, and trimmed next.
+        at = dataclasses.replace(coarse, margin_m=grid.margin_m, widen_m=grid.widen_m)
+        if at not in last:
+            last.clear()
+            last[at] = _load(req, area_input, area_local, crs, at)
+        return last[at]
 
     def trial(grid: GridParams) -> _Reached:
-        return _reached_on(_load(req, area_input, area_local, crs, on_trial(grid)).world, share)
+        return _reached_on(loaded_on(grid).world, share)
 
     kept: GridParams | None = None
+    wide: LoadedWorld | None = None
     try:
         best = trial(coarse)
         if abs(best.score - here.score) > share and (not best.cut_off(share) or _fits(area_local, asked_widest, crs)):
@@ -269,15 +290,19 @@ def _joining_grid(
                     kept, best = grid, got
                     break
         if kept is not None:
-            kept = _trimmed(req.grid, kept, _load(req, area_input, area_local, crs, on_trial(kept)).world, area_local, crs, share)
+            wide = loaded_on(kept)
+            kept = _trimmed(req.grid, kept, wide.world, area_local, crs, share)
         outer = _to_outer(req.grid if kept is None else kept, area_local, req.outer_bounds)
         if best.cut_off(share) and outer is not None and _fits(area_local, outer, crs):
             got = trial(outer)
             if got.score > best.score + share:
-                return outer, "widened to the whole area's grid"
+                return outer, "widened to the whole area's grid", None
     except (GridTooLargeError, AreaOnLandError, FileInputError):
         pass
-    return None if kept is None else (kept, _how(req.grid, kept))
+    if kept is None:
+        return None
+    exact = wide if wide is not None and wide.spec.resolution == req.grid.resolution_m and _crops_exactly(wide) else None
+    return kept, _how(req.grid, kept), exact
 
 
 def _trimmed(base: GridParams, kept: GridParams, wide: GridWorld, area_local: BaseGeometry, crs: CRS, share: float) -> GridParams:
