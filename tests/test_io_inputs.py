@@ -45,9 +45,10 @@ def _write(path: Path, geoms: list[BaseGeometry]) -> str:
     return str(path)
 
 
-def _request(tmp_path: Path, max_cells: int) -> WorldRequest:
+def _request(tmp_path: Path, walls: list[BaseGeometry] = WALLS, max_cells: int = GridParams().max_cells) -> WorldRequest:
+    """The area with ``walls`` as the chart's land, at 20 m cells, a margin of 250 m and a safety distance of 5 m."""
     area = _write(tmp_path / "area.geojson", [AREA])
-    land = _write(tmp_path / "land.geojson", WALLS)
+    land = _write(tmp_path / "land.geojson", walls)
     return WorldRequest(area=area, charts=(land,), grid=GridParams(resolution_m=20.0, margin_m=250.0, max_cells=max_cells), safety_m=5.0)
 
 
@@ -89,8 +90,7 @@ def test_a_second_bay_joining_farther_out_widens_the_grid_again_on_its_side(tmp_
     # north-east only round an east wall's end, 3 km east of it. 1 km everywhere fits the budget
     # and joins the first; 2.5 and 5 km fit only one side at a time, and 5 km on the east joins the second.
     walls = [*WALLS, box(X0 + 1900.0, Y0 + 1400.0, X0 + 7000.0, Y0 + 1600.0), box(X0 + 9000.0, Y0 - 200.0, X0 + 9100.0, Y0 - 100.0)]
-    req = WorldRequest(area=_write(tmp_path / "area.geojson", [AREA]), charts=(_write(tmp_path / "land.geojson", walls),),
-                       grid=GridParams(resolution_m=20.0, margin_m=250.0, max_cells=150_000), safety_m=5.0)
+    req = _request(tmp_path, walls, max_cells=150_000)
     assert _reach_share(load_world(req, widen=False)) < 0.6
     loaded = load_world(req)
     assert _reach_share(loaded) >= 0.99
@@ -111,8 +111,7 @@ def test_a_small_bay_cut_off_is_looked_for_beyond_the_grid_above_the_floor(tmp_p
         box(X0 - 3000.0, Y0 - 200.0, X0 - 2900.0, Y0 - 100.0),
         box(X0 + 100.0, Y0 + 9000.0, X0 + 200.0, Y0 + 9100.0),
     ]
-    req = WorldRequest(area=_write(tmp_path / "area.geojson", [AREA]), charts=(_write(tmp_path / "land.geojson", walls),),
-                       grid=GridParams(resolution_m=20.0, margin_m=250.0), safety_m=5.0)
+    req = _request(tmp_path, walls)
     as_given = load_world(req, widen=False)
     water, reach = as_given.world.water_cells
     cut_m2 = (water - reach) * as_given.spec.cell_area_m2
@@ -127,8 +126,7 @@ def test_a_part_whose_water_joins_beyond_every_margin_takes_the_whole_areas_grid
     # As the first world, but the west wall reaches 12 km west of the area, beyond the widest margin
     # (10 km): a part of a larger area (a vehicle's sector) may still widen to that area's grid.
     walls = [WALLS[0], box(X0 - 12_000.0, Y0 + 1400.0, X0 + 2100.0, Y0 + 1600.0), box(X0 - 14_000.0, Y0 - 200.0, X0 - 13_900.0, Y0 - 100.0)]
-    req = WorldRequest(area=_write(tmp_path / "area.geojson", [AREA]), charts=(_write(tmp_path / "land.geojson", walls),),
-                       grid=GridParams(resolution_m=20.0, margin_m=250.0), safety_m=5.0)
+    req = _request(tmp_path, walls)
     assert _reach_share(load_world(req)) < 0.85
     outer = (X0 - 13_000.0, Y0 - 250.0, X0 + 4250.0, Y0 + 3250.0)
     loaded = load_world(dataclasses.replace(req, part=True, outer_bounds=outer))
@@ -142,8 +140,7 @@ def test_water_the_vehicle_reaches_only_round_a_headland_beyond_the_grid_widens_
     # one (two free cells wide), but no cell of the gap keeps the safety distance, so the vehicle
     # reaches the north-west only round the wall's end, 600 m west of the area.
     walls = [WALLS[0], box(X0 - 600.0, Y0 + 1400.0, X0 + 1000.0, Y0 + 1600.0), box(X0 + 1040.0, Y0 + 1400.0, X0 + 2100.0, Y0 + 1600.0), WALLS[2]]
-    req = WorldRequest(area=_write(tmp_path / "area.geojson", [AREA]), charts=(_write(tmp_path / "land.geojson", walls),),
-                       grid=GridParams(resolution_m=20.0, margin_m=250.0), safety_m=5.0)
+    req = _request(tmp_path, walls)
     as_given = load_world(req, widen=False)
     assert _reach_share(as_given) == 1.0
     narrow = as_given.world
@@ -163,8 +160,7 @@ def test_a_channel_too_narrow_for_the_trial_grid_is_tried_at_the_asked_resolutio
     # land's west end, 1.5 km west of the area, it joins the rest.
     north = [box(X0 - 1500.0, Y0 + 3010.0, X0 + 1025.0, Y0 + 3600.0), box(X0 + 1040.0, Y0 + 3010.0, X0 + 1900.0, Y0 + 3600.0)]
     walls = [*WALLS, *north, box(X0 - 1500.0, Y0 + 1600.0, X0 - 10.0, Y0 + 3600.0)]
-    req = WorldRequest(area=_write(tmp_path / "area.geojson", [AREA]), charts=(_write(tmp_path / "land.geojson", walls),),
-                       grid=GridParams(resolution_m=20.0, margin_m=250.0), safety_m=5.0)
+    req = _request(tmp_path, walls)
     assert _reach_share(load_world(req, widen=False)) < 0.85
     loaded = load_world(req)
     assert _reach_share(loaded) >= 0.99
@@ -178,8 +174,7 @@ def test_an_area_is_questioned_as_on_land_only_when_land_is_most_of_it(tmp_path:
     # Land over the area's west part: 60 % is a box drawn round a coast, 90 % one round a river,
     # 97 % more like the files swapped.
     land = box(X0 - 1000.0, Y0 - 1000.0, X0 + 4000.0 * land_share, Y0 + 4000.0)
-    req = WorldRequest(area=_write(tmp_path / "area.geojson", [AREA]), charts=(_write(tmp_path / "land.geojson", [land]),),
-                       grid=GridParams(resolution_m=20.0, margin_m=250.0), safety_m=5.0)
+    req = _request(tmp_path, [land])
     said = [w for w in world_warnings(load_world(req)) if "right way round" in w]
     assert bool(said) == questioned
     if said:
