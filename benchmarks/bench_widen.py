@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 from bench_global import WORLDS
 
+from usvplan.grid.spec import cells_for
 from usvplan.io.inputs import LoadedWorld, WorldRequest, load_world
 from usvplan.params import GridParams
 from usvplan.sensor import SensorParams
@@ -71,7 +72,7 @@ def every_side_cells(req: WorldRequest, loaded: LoadedWorld) -> int:
     west, south, east, north = loaded.spec.bounds
     minx, miny, maxx, maxy = loaded.area_local.bounds
     far = max(minx - west, miny - south, east - maxx, north - maxy)
-    return load_world(dataclasses.replace(req, grid=dataclasses.replace(req.grid, margin_m=far)), widen=False).spec.cells
+    return cells_for(loaded.area_local, dataclasses.replace(req.grid, margin_m=far), loaded.crs)
 
 
 def main() -> None:
