@@ -139,8 +139,9 @@ def load_world(req: WorldRequest, widen: bool = True) -> LoadedWorld:
     the area that joins the rest round a headland beyond the margin is
     reachable for a vessel, and the grid must show it. The margins are
     tried first on a coarse grid (connectivity only, cheap); the one they
-    keep (:func:`_joining_grid`) is built at the asked resolution and kept
-    if it reaches more, and said in the world's notes.
+    keep (:func:`_joining_grid`) is built at the asked resolution (or cut
+    from the trial's own world, where that was at it) and kept if it
+    reaches more, and said in the world's notes.
     """
     area_input = read_area_of(req)
     crs = local_crs_for(area_input, req.crs)
@@ -219,7 +220,7 @@ def world_warnings(loaded: LoadedWorld) -> tuple[str, ...]:
     return tuple(out)
 
 
-#: The sides a grid may be widened on alone, in the order of ``GridParams.widen_m``.
+#: The sides of a grid, in the order of ``GridParams.widen_m``, as the world's notes name them.
 _SIDE_NAMES = ("west", "south", "east", "north")
 
 
