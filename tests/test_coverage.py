@@ -9,12 +9,15 @@ from pathlib import Path
 import geopandas as gpd
 import numpy as np
 import pytest
+import shapely
 from pyproj import Transformer
 from scipy import ndimage
 from shapely.geometry import LineString, box
 
 from usvplan.cli import main
 from usvplan.coverage import (
+    EXACT,
+    ROUGH,
     Coverage,
     CoverageMeter,
     measure,
@@ -103,6 +106,26 @@ def test_adding_legs_agrees_with_a_fresh_measure_on_random_worlds(tiny_world, se
         got = meter.add(leg)
         searched |= searched_mask(w, leg, 60.0)
         _as_if_fresh(got, w, searched, 400.0)
+
+
+@pytest.mark.parametrize("radius", [141.4, 60.0])
+def test_the_band_round_a_curved_route_is_burned_to_within_its_thinning(tiny_world, radius: float) -> None:  # type: ignore[no-untyped-def]
+    """Cell centres within the radius of a route of U-turns (many points on arcs) are searched, the others not, but within
+    the thinning's tolerance of the band's edge."""
+    w = tiny_world(area=box(0.0, 0.0, 1000.0, 600.0), obstacles=[], resolution=10.0, margin=200.0)
+    arc = [(700.0 + 17.7 * math.sin(a), 300.0 + 17.7 * math.cos(a)) for a in np.radians(np.arange(0.0, 181.0, 7.5))]
+    route = np.array([(100.0, 317.7), *arc, (100.0, 282.3), (60.0, 250.0), *[(x - 600.0, y - 200.0) for x, y in arc[::-1]]])
+    rows, cols = np.indices(w.spec.shape)
+    x, y = w.spec.xy(rows.ravel(), cols.ravel())
+    d = shapely.distance(shapely.points(x, y), LineString(route)).reshape(w.spec.shape)
+    for precision in (EXACT, ROUGH):
+        got = searched_mask(w, route, radius, precision)
+        # The thinning's tolerance, and the buffer's polygon inside its true circles at the turns and the ends.
+        slack = precision.thin_cells * w.spec.resolution + radius * (1.0 - math.cos(math.pi / (4 * precision.quad_segs)))
+        assert np.array_equal(got[np.abs(d - radius) > slack], (d <= radius)[np.abs(d - radius) > slack])
+    # The exact band misses fewer of the cells within the radius than the rough one.
+    exact, rough = searched_mask(w, route, radius, EXACT), searched_mask(w, route, radius, ROUGH)
+    assert np.count_nonzero((d <= radius) & ~exact) < np.count_nonzero((d <= radius) & ~rough)
 
 
 def test_iamsar_figures() -> None:

@@ -161,6 +161,38 @@ def test_late_gap_rounds_take_smaller_patches(dalian: LoadedWorld, monkeypatch: 
     assert fine[1] > coarse[1]
 
 
+def _sailed_pct(plan, world, as_sailed) -> float:  # type: ignore[no-untyped-def]
+    """The share of the footprint's water (S/2 from the navigable water) that the plan searches as sailed, percent."""
+    pts = np.array([plan.legs[0].start] + [leg.end for leg in plan.legs])
+    pts = pts[np.concatenate([[True], np.hypot(*np.diff(pts, axis=0).T) > 1e-9])]
+    target = near_within(world.navigable, world.searchable, 141.5, world.spec.resolution)
+    grid = FollowGrid(world.spec, world.navigable, edge_band_m=world.safety_m)
+    return CoverageMeter(world, 283.0, 141.5, "swath", target=target, sweep_width_m=283.0).add(as_sailed(pts, grid)).percent
+
+
+def test_floor_rounds_visit_what_the_route_as_sailed_leaves(dalian: LoadedWorld, monkeypatch: pytest.MonkeyPatch) -> None:
+    from usvplan.pipeline import _as_sailed
+
+    mission = MissionParams(sweep=SweepParams(spacing_m=283.0, angle_deg=0.0))
+    params, smoothed = mission.layout_sweep, _as_sailed(mission)
+    assert smoothed is not None
+    # No gap rounds on the route as laid: what is visited is for the route as sailed alone.
+    monkeypatch.setattr(layout, "GAP_ROUNDS", 0)
+    monkeypatch.setattr(layout, "GAP_AIM_PCT", 0.0)
+    bare = cell_layout(dalian.area_local, dalian.world, params, 141.5)
+    monkeypatch.setattr(layout, "SAILED_FLOOR_PCT", 0.0)
+    kept = cell_layout(dalian.area_local, dalian.world, params, 141.5, as_sailed=smoothed)
+    # A floor the route keeps changes nothing.
+    assert [(leg.kind, leg.start, leg.end) for leg in kept.legs] == [(leg.kind, leg.start, leg.end) for leg in bare.legs]
+    monkeypatch.setattr(layout, "SAILED_FLOOR_PCT", 100.0)
+    floored = cell_layout(dalian.area_local, dalian.world, params, 141.5, as_sailed=smoothed)
+    before, after = _sailed_pct(bare, dalian.world, smoothed), _sailed_pct(floored, dalian.world, smoothed)
+    assert not any(leg.kind == "fill" for leg in bare.legs) and any(leg.kind == "fill" for leg in floored.legs)
+    # The visits are for the route as sailed: it searches more, and its laid route is no shorter.
+    assert after > before + 0.5
+    assert route_length(floored) > route_length(bare)
+
+
 @pytest.mark.skipif(not fork_available(), reason="forking needs two cores and the fork start method")
 @single_threaded
 def test_directions_laid_side_by_side_give_the_sequential_route(tiny_world, monkeypatch: pytest.MonkeyPatch) -> None:  # type: ignore[no-untyped-def]

@@ -53,6 +53,31 @@ FOOTPRINTS: tuple[Footprint, ...] = ("swath", "disk")
 _CHUNK = 32
 
 
+@dataclass(frozen=True)
+class BandPrecision:
+    """How closely the band round a route is drawn before it is burned into the grid.
+
+    Attributes
+    ----------
+    thin_cells
+        The route is thinned to within this many cells: a curve's chords cut
+        inside it, and the band's edge comes in by as much.
+    quad_segs
+        Segments per quarter circle of the band's round ends and turns: their
+        polygon lies inside the true circle by r (1 - cos(pi / (4 quad_segs))).
+    """
+
+    thin_cells: float
+    quad_segs: int
+
+
+#: What the report measures: within 1 m and 0.17 m at 20 m cells and r = 141 m. At ROUGH, the skerry's
+#: route was measured 0.03 and 0.007 km2 short, at the tips of its U-turns; this is as fast.
+EXACT = BandPrecision(thin_cells=0.05, quad_segs=16)
+#: What the chart-aware layout's gap rounds measure, their aims set in its terms (``usvplan.sweep.layout``).
+ROUGH = BandPrecision(thin_cells=0.25, quad_segs=6)
+
+
 def sweep_width(footprint: Footprint, sensor_range_m: float, given_m: float | None = None) -> float:
     """Sweep width W, metres: as given (``--sweep-width``), else the inner square's side (swath) or the sensor disk's diameter."""
     if given_m is not None:
@@ -75,17 +100,16 @@ def pod_random(c: float) -> float:
     return 1.0 - math.exp(-c)
 
 
-def searched_mask(world: GridWorld, route: Points, radius_m: float) -> Mask:
-    """Cells whose centre is within ``radius_m`` of the route (any cell, land or water)."""
+def searched_mask(world: GridWorld, route: Points, radius_m: float, precision: BandPrecision = EXACT) -> Mask:
+    """Cells whose centre is within ``radius_m`` of the route (any cell, land or water), to within ``precision``."""
     out = np.zeros(world.spec.shape, dtype=bool)
     if len(route) == 0:
         return out
     if len(route) == 1:
         route = np.vstack([route, route])
     elif len(route) > 2:
-        # A quarter cell of thinning changes no cell centre's verdict by
-        # more than that, and the curves of a smoothed route are many points.
-        thin = shapely.simplify(LineString(route), world.spec.resolution / 4.0, preserve_topology=False)
+        # The curves of a smoothed route are many points, and most can go.
+        thin = shapely.simplify(LineString(route), world.spec.resolution * precision.thin_cells, preserve_topology=False)
         route = np.asarray(thin.coords)
     # The route in chunks of 32 points, each buffered as one line: GEOS
     # unions a chunk's overlaps cheaply, and a few thousand polygons cross
@@ -95,7 +119,7 @@ def searched_mask(world: GridWorld, route: Points, radius_m: float) -> Mask:
     # on every core; each chunk's polygon is the same whichever thread makes it.
     parts = np.array_split(chunks, max(1, min(len(chunks), os.cpu_count() or 1)))
     with ThreadPoolExecutor(max_workers=len(parts)) as pool:
-        polys = np.concatenate(list(pool.map(lambda part: shapely.buffer(part, radius_m, quad_segs=6), parts)))
+        polys = np.concatenate(list(pool.map(lambda part: shapely.buffer(part, radius_m, quad_segs=precision.quad_segs), parts)))
     burned = rasterio.features.rasterize(
         ((g, 1) for g in polys if g is not None and not g.is_empty),
         out_shape=world.spec.shape,
@@ -222,6 +246,8 @@ class CoverageMeter:
         IAMSAR's sweep width W, metres (``--sweep-width``): the footprint is
         the band W/2 either side of the route; ``None`` for what the sensor
         gives (R sqrt(2) for the swath, 2 R for the disk).
+    precision
+        How closely the band is drawn (:data:`EXACT`, or :data:`ROUGH`).
     """
 
     def __init__(
@@ -234,8 +260,10 @@ class CoverageMeter:
         vehicle_water: Mask | None = None,
         target: Mask | None = None,
         sweep_width_m: float | None = None,
+        precision: BandPrecision = EXACT,
     ) -> None:
         self.world = world
+        self.precision = precision
         self.spacing_m = spacing_m
         self.sensor_range_m = sensor_range_m
         self.footprint: Footprint = footprint
@@ -258,7 +286,7 @@ class CoverageMeter:
 
     def add(self, route: Points) -> Coverage:
         """Coverage once ``route`` is sailed too (after the routes added before), metres."""
-        searched = searched_mask(self.world, route, self.radius_m)
+        searched = searched_mask(self.world, route, self.radius_m, self.precision)
         if self._covered is None or self._missed is None:
             covered = self.target & searched
             missed = self.target ^ covered

@@ -58,7 +58,7 @@ from usvplan.sailed import (
 from usvplan.sensor import RangeSensor
 from usvplan.sim import SimResult, SimWorld, make_sim_world, sail_on, simulate
 from usvplan.smooth import SmoothStats, smooth_spans
-from usvplan.sweep import Lane, Leg, SweepPlan, lay
+from usvplan.sweep import AsSailed, Lane, Leg, SweepPlan, lay
 from usvplan.timing import StageTimes
 from usvplan.world import GridWorld, ObstacleSet
 
@@ -176,7 +176,7 @@ def plan_mission(
     times = StageTimes()
     with times.stage("sweep"):
         # The layout plans its own lanes' band, S/2: a wider spacing than the sweep width is the user's choice.
-        plan = plan if plan is not None else lay(area, world, params.layout_sweep, params.sweep.spacing_m / 2.0)
+        plan = plan if plan is not None else lay(area, world, params.layout_sweep, params.sweep.spacing_m / 2.0, _as_sailed(params))
     with times.stage("true_world"):
         avoider, sw = vehicle_world(world, true_world(world, unknown, params.sensor.range_m), params)
     with times.stage("simulate"):
@@ -233,6 +233,14 @@ def sail_check(smoothed: Points, waypoints: Points, world: GridWorld, unknown: B
     follow = FollowParams(radius_m=radius_m)
     sailed = sail_tight_stretches(waypoints, follow, along_waypoints(smoothed, waypoints, tight_corners(smoothed, radius_m)))
     return SailedCheck(follow=follow, sailed=sailed, clearances=tuple(clearances(list(sailed.tracks), world.obstacles, unknown, world.spec)))
+
+
+def _as_sailed(params: MissionParams) -> AsSailed | None:
+    """The chart-aware layout's route as it will be sailed: every corner smoothed as :class:`_Smoother` does (``None``: not smoothed)."""
+    if not (params.smooth and params.planner in SMOOTHED):
+        return None
+    radius = params.aimed_turn_radius_m
+    return lambda points, grid: smooth_spans(points, [], grid, radius, every_corner=True)[0]
 
 
 class _Smoother:

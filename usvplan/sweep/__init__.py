@@ -19,16 +19,19 @@ from usvplan.sweep.base import (
     SweepPlan,
     default_spacing,
 )
-from usvplan.sweep.layout import cell_layout
+from usvplan.sweep.layout import AsSailed, cell_layout
 from usvplan.sweep.parallel import parallel_track
 from usvplan.world import GridWorld
 
 
-def lay(area: BaseGeometry, world: GridWorld, params: SweepParams, footprint_radius_m: float | None = None) -> SweepPlan:
-    """The pattern of ``params.layout`` over ``area``; the chart-aware one plans for a footprint of that radius (S/2 by default)."""
+def lay(
+    area: BaseGeometry, world: GridWorld, params: SweepParams, footprint_radius_m: float | None = None, as_sailed: AsSailed | None = None
+) -> SweepPlan:
+    """The pattern of ``params.layout`` over ``area``; the chart-aware one plans for a footprint of that radius (S/2 by default)
+    and for its route as sailed (``as_sailed``: see :func:`~usvplan.sweep.layout.cell_layout`)."""
     if params.layout == "lanes":
         return parallel_track(area, world, params)
-    return cell_layout(area, world, params, footprint_radius_m)
+    return cell_layout(area, world, params, footprint_radius_m, as_sailed=as_sailed)
 
 
-__all__ = ["LAYOUTS", "Lane", "Leg", "SweepParams", "SweepPlan", "cell_layout", "default_spacing", "lay", "parallel_track"]
+__all__ = ["LAYOUTS", "AsSailed", "Lane", "Leg", "SweepParams", "SweepPlan", "cell_layout", "default_spacing", "lay", "parallel_track"]

@@ -39,13 +39,14 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 from shapely.geometry.base import BaseGeometry
 
-from usvplan.coverage import Coverage, CoverageMeter
+from usvplan.coverage import ROUGH, Coverage, CoverageMeter
 from usvplan.errors import PlanningError
 from usvplan.fill import gap_targets
 from usvplan.forked import SharedLeast, side_by_side
@@ -62,6 +63,10 @@ from usvplan.world import GridWorld
 
 #: What the tour orders: each stretch alone, or the boustrophedon cells (the alternative measured).
 TourUnit = Literal["stretches", "cells"]
+
+#: The route as the vehicle will sail it, from the route as laid (``(n, 2)`` metres each way) and the free
+#: cells its curves keep to: the corners smoothed as the pipeline smooths them.
+AsSailed = Callable[[Points, FollowGrid], Points]
 
 
 @dataclass
@@ -103,6 +108,7 @@ def cell_layout(
     footprint_radius_m: float | None = None,
     tour: TourUnit = "stretches",
     gaps: bool = True,
+    as_sailed: AsSailed | None = None,
 ) -> SweepPlan:
     """Lay the chart-aware search over ``area`` on the grid world (see the module's description).
 
@@ -122,6 +128,11 @@ def cell_layout(
     gaps
         Visit, in the same tour, the patches of water the lanes and their
         turns leave unsearched (see :func:`_gap_pieces`).
+    as_sailed
+        The route as the vehicle will sail it, from the route as laid (the
+        pipeline's smoothing), or ``None`` (sailed as laid): more gaps are
+        visited where the route as sailed searches less than
+        :data:`SAILED_FLOOR_PCT` of the water (:func:`_floor_rounds`).
     """
     finder = PathFinder(FollowGrid(world.spec, world.navigable, edge_band_m=world.safety_m), distance_block_m=world.safety_m)
     start = params.start if params.start is not None and finder.grid.free_at(*params.start) else None
@@ -135,7 +146,7 @@ def cell_layout(
     # The shortest route laid so far, in whichever process: a direction whose route grows past it stops.
     shortest = SharedLeast()
     tasks = [
-        functools.partial(_lay, world, frame, lines, finder, start, radius, reach, params.spacing_m, tour, gaps, shortest)
+        functools.partial(_lay, world, frame, lines, finder, start, radius, reach, params.spacing_m, tour, gaps, shortest, as_sailed)
         for frame, lines in _directions(area, world, params, finder, turn)
     ]
     if not tasks:
@@ -272,6 +283,7 @@ def _lay(
     tour: TourUnit,
     gaps: bool,
     shortest: SharedLeast | None = None,
+    as_sailed: AsSailed | None = None,
 ) -> _Laid | None:
     """The stretches (or cells) of one direction toured with the gaps they leave (:func:`_toured`).
 
@@ -281,7 +293,8 @@ def _lay(
     """
     pieces = _stretch_pieces(lines, frame) if tour == "stretches" else _cell_pieces(decompose(lines, frame, finder, spacing_m), frame)
     toured = _toured(
-        world, pieces, finder, start, radius, reach.target if gaps else None, reach.turn, reach.aim, reach.turn_radius_m, shortest
+        world, pieces, finder, start, radius, reach.target if gaps else None, reach.turn, reach.aim, reach.turn_radius_m, shortest,
+        as_sailed,
     )
     if toured is None:
         return None
@@ -292,9 +305,37 @@ def _lay(
     return laid
 
 
+@dataclass(frozen=True, eq=False)
+class _Tour:
+    """What every round of one direction's tour shares (see :func:`_toured`)."""
+
+    world: GridWorld
+    finder: PathFinder
+    start: XY | None
+    radius: float
+    target: Mask
+    turn: Mask | None
+    aim: Mask | None
+    cut_m: float | None
+    shortest: SharedLeast | None
+    as_sailed: AsSailed | None
+
+    def parts(self, pieces: list[_Piece]) -> tuple[list[Part], float | None]:
+        """The pieces toured as route parts, and the tour's estimated transit length, metres."""
+        order, estimate = _order(pieces, self.finder, self.start)
+        return _parts(pieces, order, self.finder, self.start, self.cut_m), estimate
+
+    def meter(self, least_m2: float | None = None) -> CoverageMeter:
+        """A meter of the route's footprint over the target, counting patches of ``least_m2`` (``None``: the meter's own least)."""
+        r = self.radius
+        return CoverageMeter(self.world, 2.0 * r, r, "swath", min_missed_m2=least_m2, target=self.target, sweep_width_m=2.0 * r,
+                             precision=ROUGH)
+
+
 def _toured(
     world: GridWorld, pieces: list[_Piece], finder: PathFinder, start: XY | None, radius: float, target: Mask | None,
     turn: Mask | None = None, aim: Mask | None = None, cut_m: float | None = None, shortest: SharedLeast | None = None,
+    as_sailed: AsSailed | None = None,
 ) -> tuple[list[Part], float | None, float | None] | None:
     """The pieces toured, then, towards ``target`` (``None``: no gap visits), the gaps they leave visited.
 
@@ -305,8 +346,12 @@ def _toured(
     added while patches are missed, :data:`GAP_ROUNDS` of them, and more up
     to :data:`MAX_GAP_ROUNDS` while the route searches less than
     :data:`GAP_AIM_PCT` of ``aim`` (``None``: the target), the water gap
-    points can search. Lanes are cut back by up to ``cut_m`` where a way
-    turns back along them (:func:`_cut_turn_backs`; ``None``: never).
+    points can search. Then, with ``as_sailed``, where the laid route
+    searches less than :data:`SAILED_LOSS_PCT` over :data:`SAILED_FLOOR_PCT`
+    of the target, up to :data:`FLOOR_ROUNDS` more while the route as the
+    vehicle will sail it searches less than the floor (:func:`_floor_rounds`). Lanes
+    are cut back by up to ``cut_m`` where a way turns back along them
+    (:func:`_cut_turn_backs`; ``None``: never).
 
     Each round only adds to the route, so once the route is longer than
     the shortest laid in full (``shortest``) by more than
@@ -319,32 +364,80 @@ def _toured(
         length (metres) and the laid route's coverage of ``target``
         (percent; ``None`` without one); ``None`` where the laying stopped.
     """
-    order, estimate = _order(pieces, finder, start)
-    parts = _parts(pieces, order, finder, start, cut_m)
     if target is None:
-        return parts, estimate, None
+        order, estimate = _order(pieces, finder, start)
+        return _parts(pieces, order, finder, start, cut_m), estimate, None
+    tour = _Tour(world, finder, start, radius, target, turn, aim, cut_m, shortest, as_sailed)
+    rounds = _gap_rounds(tour, pieces)
+    if rounds is None:
+        return None
+    pieces, parts, estimate = rounds
+    laid = tour.meter().add(_route_points(parts)).percent
+    if as_sailed is not None and laid < SAILED_FLOOR_PCT + SAILED_LOSS_PCT:
+        floored = _floor_rounds(tour, pieces, parts, estimate)
+        if floored is None:
+            return None
+        if floored[1] is not parts:
+            _, parts, estimate = floored
+            laid = tour.meter().add(_route_points(parts)).percent
+    return parts, estimate, laid
+
+
+def _gap_rounds(tour: _Tour, pieces: list[_Piece]) -> tuple[list[_Piece], list[Part], float | None] | None:
+    """The gap rounds on the route as laid (see :func:`_toured`): the pieces with their gap points, the parts, the estimate."""
+    parts, estimate = tour.parts(pieces)
     for k in range(MAX_GAP_ROUNDS):
-        if _beaten(parts, shortest):
+        if _beaten(parts, tour.shortest):
             return None
         # The rounds past the first ones, for what is left below the aim, take smaller patches too
         # (the first ones: the meter's own least patch).
-        least = None if k < GAP_ROUNDS else radius**2 * LATE_PATCH_RADII2
-        meter = CoverageMeter(world, 2.0 * radius, radius, "swath", min_missed_m2=least, target=target, sweep_width_m=2.0 * radius)
-        cov = meter.add(np.vstack([p.points for p in parts]))
-        if k >= GAP_ROUNDS and _percent_of(cov, aim) >= GAP_AIM_PCT:
+        meter = tour.meter(None if k < GAP_ROUNDS else tour.radius**2 * LATE_PATCH_RADII2)
+        cov = meter.add(_route_points(parts))
+        if k >= GAP_ROUNDS and _percent_of(cov, tour.aim) >= GAP_AIM_PCT:
             break
-        extra = _gap_pieces(world, cov, meter, parts, start, turn)
+        extra = _gap_pieces(tour.world, cov, meter, parts, tour.start, tour.turn)
         if not extra:
             break
-        if _beaten(parts, shortest):
+        if _beaten(parts, tour.shortest):
             # Again before the tour, the round's longest step: another direction may have finished meanwhile.
             return None
         pieces = pieces + extra
-        order, estimate = _order(pieces, finder, start)
-        parts = _parts(pieces, order, finder, start, cut_m)
-    else:
-        cov = CoverageMeter(world, 2.0 * radius, radius, "swath", target=target, sweep_width_m=2.0 * radius).add(np.vstack([p.points for p in parts]))
-    return parts, estimate, cov.percent
+        parts, estimate = tour.parts(pieces)
+    return pieces, parts, estimate
+
+
+def _floor_rounds(
+    tour: _Tour, pieces: list[_Piece], parts: list[Part], estimate: float | None
+) -> tuple[list[_Piece], list[Part], float | None] | None:
+    """More gap rounds while the route as sailed (``tour.as_sailed``) searches less than :data:`SAILED_FLOOR_PCT` of the target.
+
+    The vehicle turns on arcs: each corner of the laid route is cut, and
+    where the laid route turns back at the edge of the water, the arcs can
+    leave the patch it turned there for. Most worlds keep the floor as
+    laid; on the dense ones these rounds visit what the arcs leave, the
+    patches of the route as sailed, down to the late rounds' size.
+    """
+    assert tour.as_sailed is not None
+    for _ in range(FLOOR_ROUNDS):
+        meter = tour.meter(tour.radius**2 * LATE_PATCH_RADII2)
+        sailed = meter.add(tour.as_sailed(_route_points(parts), tour.finder.grid))
+        if sailed.percent >= SAILED_FLOOR_PCT:
+            break
+        extra = _gap_pieces(tour.world, sailed, meter, parts, tour.start, tour.turn)
+        if not extra:
+            break
+        if _beaten(parts, tour.shortest):
+            return None
+        pieces = pieces + extra
+        parts, estimate = tour.parts(pieces)
+    return pieces, parts, estimate
+
+
+def _route_points(parts: list[Part]) -> Points:
+    """The route of the parts as one polyline, ``(n, 2)`` metres (each part begins where the one before ends)."""
+    pts = np.vstack([p.points for p in parts])
+    keep = np.concatenate([[True], np.hypot(*np.diff(pts, axis=0).T) > 1e-9])
+    return pts[keep]
 
 
 def _beaten(parts: list[Part], shortest: SharedLeast | None) -> bool:
@@ -374,6 +467,14 @@ GAP_AIM_PCT = 99.7
 #: Those later rounds visit patches down to this many squared footprint radii (the first ones: 1/4,
 #: the coverage meter's default): by then the large patches are visited.
 LATE_PATCH_RADII2 = 0.125
+#: Then, up to this many rounds more while the route as the vehicle will sail it (its corners on arcs)
+#: searches less than :data:`SAILED_FLOOR_PCT` of the target...
+FLOOR_ROUNDS = 2
+#: ...the least coverage a plan is to give where gap points can give it (issue 9's floor). A route laid
+#: to search :data:`SAILED_LOSS_PCT` more than that is not sailed to be measured: on the test worlds
+#: the arcs took 0.24 to 0.45 of a point off the laid route's coverage.
+SAILED_FLOOR_PCT = 99.0
+SAILED_LOSS_PCT = 0.75
 
 #: A direction is no longer laid once its route is this share longer than one laid in full. A round
 #: of gap visits lengthens a route (19 test worlds, 2 directions each: never shortened by more than

@@ -19,7 +19,7 @@ from itertools import combinations
 import numpy as np
 from scipy import ndimage
 
-from usvplan.coverage import searched_mask
+from usvplan.coverage import ROUGH, searched_mask
 from usvplan.geometry import XY, Mask, Points, as_points, length
 from usvplan.grid.paths import PathFinder, simplify_clear
 from usvplan.metrics import course_changes_deg
@@ -75,7 +75,7 @@ def through_pass(world: GridWorld, finder: PathFinder, target: Mask, radius_m: f
         if turns_back(way):
             continue
         # The most water searched, then the shortest.
-        key = (int(np.count_nonzero(target & searched_mask(world, way, radius_m))), -length(way))
+        key = (int(np.count_nonzero(target & searched_mask(world, way, radius_m, ROUGH))), -length(way))
         if best is None or key > best[:2]:
             best = (*key, way)
     if best is None:
