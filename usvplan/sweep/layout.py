@@ -468,8 +468,9 @@ GAP_AIM_PCT = 99.7
 #: the coverage meter's default): by then the large patches are visited.
 LATE_PATCH_RADII2 = 0.125
 #: Then, up to this many rounds more while the route as the vehicle will sail it (its corners on arcs)
-#: searches less than :data:`SAILED_FLOOR_PCT` of the target...
-FLOOR_ROUNDS = 2
+#: searches less than :data:`SAILED_FLOOR_PCT` of the target (a second round gained at most 0.15 of a
+#: point on five plans that needed a first, and on the skerry laid a longer route that searched less)...
+FLOOR_ROUNDS = 1
 #: ...the least coverage a plan is to give where gap points can give it (issue 9's floor). A route laid
 #: to search :data:`SAILED_LOSS_PCT` more than that is not sailed to be measured: on the test worlds
 #: the arcs took 0.24 to 0.45 of a point off the laid route's coverage.
