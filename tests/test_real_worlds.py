@@ -215,3 +215,20 @@ def test_the_widened_grid_reaches_what_a_far_wider_one_does(name: str, request: 
     assert built.spec == loaded.spec
     for mask in ("free", "nodata", "area_mask", "sea", "safe", "navigable"):
         assert np.array_equal(getattr(built.world, mask), getattr(loaded.world, mask)), mask
+
+
+def test_no_gap_point_is_visited_where_the_vehicle_would_turn_back_on_the_spot(request: pytest.FixtureRequest) -> None:
+    """Where it was found (stop 28): a gap point at the end of a spur of water a cell wide on held-out Penobscot, where
+    the route turned back on the spot and a vehicle of the radius sailed 1.5 m from the land, is left out."""
+    name = "builtin-penobscot"
+    request.getfixturevalue("builtin_cache")
+    area, chart = _area_and_chart(name)
+    loaded = load_world(WorldRequest(area=str(area), charts=(chart,), grid=GridParams(20.0, 220.0), safety_m=SAFETY))
+    m = plan_mission(loaded.world, loaded.area_local, MissionParams(sweep=SweepParams(spacing_m=S)))
+    assert m.smoothing is not None and m.smoothing.turned_back == 0 and not m.smoothing.turned_back_at
+    land = _land(name, loaded, request)
+    sc = m.sailed
+    assert sc is not None and len(sc.sailed.tracks) > 0
+    # Each tight stretch, as a vehicle of the radius sails it, keeps the safety distance from the file's land.
+    assert min(LineString(track).distance(land) for track in sc.sailed.tracks) >= SAFETY - 0.5
+    assert m.coverage.percent >= 99.0

@@ -167,7 +167,7 @@ def _sailed_pct(plan, world, as_sailed) -> float:  # type: ignore[no-untyped-def
     pts = pts[np.concatenate([[True], np.hypot(*np.diff(pts, axis=0).T) > 1e-9])]
     target = near_within(world.navigable, world.searchable, 141.5, world.spec.resolution)
     grid = FollowGrid(world.spec, world.navigable, edge_band_m=world.safety_m)
-    return CoverageMeter(world, 283.0, 141.5, "swath", target=target, sweep_width_m=283.0).add(as_sailed(pts, grid)).percent
+    return CoverageMeter(world, 283.0, 141.5, "swath", target=target, sweep_width_m=283.0).add(as_sailed(pts, grid)[0]).percent
 
 
 def test_floor_rounds_visit_what_the_route_as_sailed_leaves(dalian: LoadedWorld, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -240,7 +240,12 @@ def _as_sailed(params: MissionParams) -> AsSailed | None:
     if not (params.smooth and params.planner in SMOOTHED):
         return None
     radius = params.aimed_turn_radius_m
-    return lambda points, grid: smooth_spans(points, [], grid, radius, every_corner=True)[0]
+
+    def sailed(points: Points, grid: FollowGrid) -> tuple[Points, tuple[XY, ...]]:
+        smoothed, _, stats = smooth_spans(points, [], grid, radius, every_corner=True)
+        return smoothed, stats.turned_back_at
+
+    return sailed
 
 
 class _Smoother:

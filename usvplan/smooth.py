@@ -23,7 +23,7 @@ the polyline corner itself is clear.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from math import comb
 
 import numpy as np
@@ -103,6 +103,8 @@ class SmoothStats:
         Of those, the corners turning :data:`REVERSAL_DEG` or more that no
         U-turn could turn: the route turns back on the spot there (a vehicle
         without astern cannot follow it).
+    turned_back_at
+        Where those corners are, metres.
     """
 
     corners: int
@@ -111,6 +113,7 @@ class SmoothStats:
     min_radius_m: float
     tight: int = 0
     turned_back: int = 0
+    turned_back_at: tuple[XY, ...] = ()
 
     def merged(self, more: SmoothStats) -> SmoothStats:
         """What this and ``more`` did together."""
@@ -121,6 +124,7 @@ class SmoothStats:
             min_radius_m=min(self.min_radius_m, more.min_radius_m),
             tight=self.tight + more.tight,
             turned_back=self.turned_back + more.turned_back,
+            turned_back_at=self.turned_back_at + more.turned_back_at,
         )
 
 
@@ -161,6 +165,7 @@ class _Tally:
     min_radius_m: float = math.inf
     tight: int = 0
     turned_back: int = 0
+    turned_back_at: list[XY] = field(default_factory=list)
 
     def stats(self) -> SmoothStats:
         return SmoothStats(
@@ -170,7 +175,13 @@ class _Tally:
             min_radius_m=self.min_radius_m,
             tight=self.tight,
             turned_back=self.turned_back,
+            turned_back_at=tuple(self.turned_back_at),
         )
+
+    def turn_back(self, at: XY) -> None:
+        """Count a corner turned back on the spot at ``at``."""
+        self.turned_back += 1
+        self.turned_back_at.append(at)
 
 
 def _corner_curve(
@@ -217,13 +228,15 @@ def _corner_curve(
             tight = apex < radius_m - 1e-6
             tally.tight += tight
             # A tight quadratic at a turn back turns the vehicle on the spot.
-            tally.turned_back += tight and back
+            if tight and back:
+                tally.turn_back(v)
             tally.min_radius_m = min(tally.min_radius_m, apex)
             return curve
         cut /= 2.0
     tally.sharp += 1
     tally.tight += 1
-    tally.turned_back += back
+    if back:
+        tally.turn_back(v)
     tally.min_radius_m = 0.0
     return None
 

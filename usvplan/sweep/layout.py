@@ -44,6 +44,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+import shapely
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.coverage import ROUGH, Coverage, CoverageMeter
@@ -65,8 +66,9 @@ from usvplan.world import GridWorld
 TourUnit = Literal["stretches", "cells"]
 
 #: The route as the vehicle will sail it, from the route as laid (``(n, 2)`` metres each way) and the free
-#: cells its curves keep to: the corners smoothed as the pipeline smooths them.
-AsSailed = Callable[[Points, FollowGrid], Points]
+#: cells its curves keep to: the corners smoothed as the pipeline smooths them; and where it turns back
+#: on the spot, no U-turn of the turning radius being clear there (metres).
+AsSailed = Callable[[Points, FollowGrid], tuple[Points, tuple[XY, ...]]]
 
 
 @dataclass
@@ -346,7 +348,9 @@ def _toured(
     added while patches are missed, :data:`GAP_ROUNDS` of them, and more up
     to :data:`MAX_GAP_ROUNDS` while the route searches less than
     :data:`GAP_AIM_PCT` of ``aim`` (``None``: the target), the water gap
-    points can search. Then, with ``as_sailed``, where the laid route
+    points can search. With ``as_sailed`` (and a turning radius), the gap
+    points where the route as sailed would turn back on the spot are then
+    left out (:func:`_without_turns_on_the_spot`); and where the laid route
     searches less than :data:`SAILED_LOSS_PCT` over :data:`SAILED_FLOOR_PCT`
     of the target, up to :data:`FLOOR_ROUNDS` more while the route as the
     vehicle will sail it searches less than the floor (:func:`_floor_rounds`). Lanes
@@ -373,13 +377,17 @@ def _toured(
         return None
     pieces, parts, estimate = rounds
     laid = tour.meter().add(_route_points(parts)).percent
+    if as_sailed is not None and cut_m is not None:
+        pieces, parts, estimate = _without_turns_on_the_spot(tour, pieces, parts, estimate)
+        if parts is not rounds[1]:
+            laid = tour.meter().add(_route_points(parts)).percent
     if as_sailed is not None and laid < SAILED_FLOOR_PCT + SAILED_LOSS_PCT:
         floored = _floor_rounds(tour, pieces, parts, estimate)
         if floored is None:
             return None
-        if floored[1] is not parts:
-            _, parts, estimate = floored
-            laid = tour.meter().add(_route_points(parts)).percent
+        pieces, parts, estimate = floored
+    if parts is not rounds[1]:
+        laid = tour.meter().add(_route_points(parts)).percent
     return parts, estimate, laid
 
 
@@ -420,7 +428,7 @@ def _floor_rounds(
     assert tour.as_sailed is not None
     for _ in range(FLOOR_ROUNDS):
         meter = tour.meter(tour.radius**2 * LATE_PATCH_RADII2)
-        sailed = meter.add(tour.as_sailed(_route_points(parts), tour.finder.grid))
+        sailed = meter.add(tour.as_sailed(_route_points(parts), tour.finder.grid)[0])
         if sailed.percent >= SAILED_FLOOR_PCT:
             break
         extra = _gap_pieces(tour.world, sailed, meter, parts, tour.start, tour.turn)
@@ -431,6 +439,54 @@ def _floor_rounds(
         pieces = pieces + extra
         parts, estimate = tour.parts(pieces)
     return pieces, parts, estimate
+
+
+def _without_turns_on_the_spot(
+    tour: _Tour, pieces: list[_Piece], parts: list[Part], estimate: float | None
+) -> tuple[list[_Piece], list[Part], float | None]:
+    """The tour without the gap points where the route as sailed turns back on the spot, toured again.
+
+    A gap point lies where a U-turn of the turning radius fits, but the way
+    in may come along the coast with no room beside it (the tip of a
+    headland, a spur of water a cell wide): the smoother then turns back on
+    the spot, at the point or on the ways next to it, and a vehicle of the
+    radius would cut over the land. Such a point is not visited; what it
+    was for is left, and reported, rather than sailed over land. Once: the
+    tour without them is not sailed again to be checked.
+    """
+    assert tour.as_sailed is not None
+    where = {(float(p.ways[0][0][2][0, 0]), float(p.ways[0][0][2][0, 1])): k for k, p in enumerate(pieces) if p.ways[0][0][0] == "gap"}
+    if not where:
+        return pieces, parts, estimate
+    _, back_at = tour.as_sailed(_route_points(parts), tour.finder.grid)
+    if not back_at:
+        return pieces, parts, estimate
+    res = tour.world.spec.resolution
+    reach = SPIKE_RADII * max(res, tour.cut_m or 0.0)
+    backs = shapely.points(np.asarray(back_at, dtype=np.float64))
+    drop = set()
+    for j, part in enumerate(parts):
+        k = where.get((float(part.points[0, 0]), float(part.points[0, 1]))) if part.kind == "point" else None
+        if k is None:
+            continue
+        # The way in, the point and the way out, as far as a turn at the point reaches.
+        spike = np.vstack([parts[i].points for i in range(max(j - 1, 0), min(j + 2, len(parts)))])
+        near = np.hypot(*(spike - part.points[0]).T) <= reach
+        if np.count_nonzero(near) < 2:
+            continue
+        line = shapely.LineString(spike[near])
+        if bool(np.any(shapely.dwithin(backs, line, res) & shapely.dwithin(backs, shapely.Point(part.points[0]), reach))):
+            drop.add(k)
+    if not drop:
+        return pieces, parts, estimate
+    kept = [p for k, p in enumerate(pieces) if k not in drop]
+    parts, estimate = tour.parts(kept)
+    return kept, parts, estimate
+
+
+#: A turn back on the spot this many turning radii (or cells, if more) from a gap point, on the ways
+#: to and from it, is the gap point's (:func:`_without_turns_on_the_spot`).
+SPIKE_RADII = 4.0
 
 
 def _route_points(parts: list[Part]) -> Points:
