@@ -391,32 +391,44 @@ def _toured(
     return parts, estimate, laid
 
 
-def _gap_rounds(tour: _Tour, pieces: list[_Piece]) -> tuple[list[_Piece], list[Part], float | None] | None:
+#: The tour's pieces, parts in sailing order, and estimated transit length (metres), as a round leaves them.
+_Round = tuple[list[_Piece], list[Part], float | None]
+
+
+def _gap_rounds(tour: _Tour, pieces: list[_Piece]) -> _Round | None:
     """The gap rounds on the route as laid (see :func:`_toured`): the pieces with their gap points, the parts, the estimate."""
     parts, estimate = tour.parts(pieces)
+    now = (pieces, parts, estimate)
     for k in range(MAX_GAP_ROUNDS):
-        if _beaten(parts, tour.shortest):
+        if _beaten(now[1], tour.shortest):
             return None
         # The rounds past the first ones, for what is left below the aim, take smaller patches too
         # (the first ones: the meter's own least patch).
         meter = tour.meter(None if k < GAP_ROUNDS else tour.radius**2 * LATE_PATCH_RADII2)
-        cov = meter.add(_route_points(parts))
+        cov = meter.add(_route_points(now[1]))
         if k >= GAP_ROUNDS and _percent_of(cov, tour.aim) >= GAP_AIM_PCT:
             break
-        extra = _gap_pieces(tour.world, cov, meter, parts, tour.start, tour.turn)
-        if not extra:
-            break
-        if _beaten(parts, tour.shortest):
-            # Again before the tour, the round's longest step: another direction may have finished meanwhile.
-            return None
-        pieces = pieces + extra
-        parts, estimate = tour.parts(pieces)
-    return pieces, parts, estimate
+        more = _next_round(tour, now, cov, meter)
+        if more is None or more is now:
+            return more
+        now = more
+    return now
 
 
-def _floor_rounds(
-    tour: _Tour, pieces: list[_Piece], parts: list[Part], estimate: float | None
-) -> tuple[list[_Piece], list[Part], float | None] | None:
+def _next_round(tour: _Tour, now: _Round, cov: Coverage, meter: CoverageMeter) -> _Round | None:
+    """``now`` with gap points in the patches ``cov`` misses, toured again: ``now`` itself when there are none, ``None`` once beaten."""
+    pieces, parts, _ = now
+    extra = _gap_pieces(tour.world, cov, meter, parts, tour.start, tour.turn)
+    if not extra:
+        return now
+    if _beaten(parts, tour.shortest):
+        # Again before the tour, the round's longest step: another direction may have finished meanwhile.
+        return None
+    parts, estimate = tour.parts(pieces + extra)
+    return pieces + extra, parts, estimate
+
+
+def _floor_rounds(tour: _Tour, pieces: list[_Piece], parts: list[Part], estimate: float | None) -> _Round | None:
     """More gap rounds while the route as sailed (``tour.as_sailed``) searches less than :data:`SAILED_FLOOR_PCT` of the target.
 
     The vehicle turns on arcs: each corner of the laid route is cut, and
@@ -426,24 +438,20 @@ def _floor_rounds(
     patches of the route as sailed, down to the late rounds' size.
     """
     assert tour.as_sailed is not None
+    now: _Round = (pieces, parts, estimate)
     for _ in range(FLOOR_ROUNDS):
         meter = tour.meter(tour.radius**2 * LATE_PATCH_RADII2)
-        sailed = meter.add(tour.as_sailed(_route_points(parts), tour.finder.grid)[0])
+        sailed = meter.add(tour.as_sailed(_route_points(now[1]), tour.finder.grid)[0])
         if sailed.percent >= SAILED_FLOOR_PCT:
             break
-        extra = _gap_pieces(tour.world, sailed, meter, parts, tour.start, tour.turn)
-        if not extra:
-            break
-        if _beaten(parts, tour.shortest):
-            return None
-        pieces = pieces + extra
-        parts, estimate = tour.parts(pieces)
-    return pieces, parts, estimate
+        more = _next_round(tour, now, sailed, meter)
+        if more is None or more is now:
+            return more
+        now = more
+    return now
 
 
-def _without_turns_on_the_spot(
-    tour: _Tour, pieces: list[_Piece], parts: list[Part], estimate: float | None
-) -> tuple[list[_Piece], list[Part], float | None]:
+def _without_turns_on_the_spot(tour: _Tour, pieces: list[_Piece], parts: list[Part], estimate: float | None) -> _Round:
     """The tour without the gap points where the route as sailed turns back on the spot, toured again.
 
     A gap point lies where a U-turn of the turning radius fits, but the way
