@@ -385,9 +385,9 @@ def _toured(
         floored = _floor_rounds(tour, pieces, parts, estimate)
         if floored is None:
             return None
-        pieces, parts, estimate = floored
-    if parts is not rounds[1]:
-        laid = tour.meter().add(_route_points(parts)).percent
+        if floored[1] is not parts:
+            pieces, parts, estimate = floored
+            laid = tour.meter().add(_route_points(parts)).percent
     return parts, estimate, laid
 
 
