@@ -12,6 +12,7 @@ Usage::
 
     python benchmarks/bench_sailed.py                      # every world but the Dalian region
     python benchmarks/bench_sailed.py --worlds harbour,fjord
+    python benchmarks/bench_sailed.py --worlds builtin-dart --options "-r 10"   # options after the world's own
 
 The NOAA worlds are skipped, saying so, when the shared data are absent.
 Figures are quoted in ``docs/benchmarks.md``.
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import subprocess
 import sys
 import tempfile
@@ -34,6 +36,7 @@ DEFAULT = [name for name in WORLDS if not name.startswith("dalian-region")]
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--worlds", default=",".join(DEFAULT))
+    ap.add_argument("--options", default="", help="more usvplan plan options, after each world's own (the last of an option given twice wins)")
     args = ap.parse_args()
     print("| world | route km | coverage % | safety m | route clearance m | tight turns | sailed: farthest off the route m | sailed: clearance m | "
           "nearer than the safety distance |")
@@ -45,7 +48,7 @@ def main() -> None:
             continue
         with tempfile.TemporaryDirectory() as tmp:
             cmd = [sys.executable, "-m", "usvplan", "plan", str(area), "--chart", str(chart), "--spacing", "283", *extra,
-                   "--out", tmp, "--formats", "report", "-q"]
+                   *shlex.split(args.options), "--out", tmp, "--formats", "report", "-q"]
             proc = subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=tmp)
             if proc.returncode not in (0, 3):
                 raise SystemExit(f"{name}: usvplan failed ({proc.returncode}): {proc.stderr.strip()}")
