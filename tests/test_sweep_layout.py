@@ -14,7 +14,7 @@ from usvplan.coverage import CoverageMeter, MissedPatch
 from usvplan.errors import PlanningError
 from usvplan.fill import gap_targets
 from usvplan.forked import fork_available
-from usvplan.geometry import length
+from usvplan.geometry import as_points, length
 from usvplan.grid.dilate import near_within, turnable
 from usvplan.grid.follow import FollowGrid
 from usvplan.grid.paths import PathFinder
@@ -163,8 +163,7 @@ def test_late_gap_rounds_take_smaller_patches(dalian: LoadedWorld, monkeypatch: 
 
 def _sailed_pct(plan, world, as_sailed) -> float:  # type: ignore[no-untyped-def]
     """The share of the footprint's water (S/2 from the navigable water) that the plan searches as sailed, percent."""
-    pts = np.array([plan.legs[0].start] + [leg.end for leg in plan.legs])
-    pts = pts[np.concatenate([[True], np.hypot(*np.diff(pts, axis=0).T) > 1e-9])]
+    pts = as_points([plan.legs[0].start] + [leg.end for leg in plan.legs])
     target = near_within(world.navigable, world.searchable, 141.5, world.spec.resolution)
     grid = FollowGrid(world.spec, world.navigable, edge_band_m=world.safety_m)
     return CoverageMeter(world, 283.0, 141.5, "swath", target=target, sweep_width_m=283.0).add(as_sailed(pts, grid)[0]).percent

@@ -51,7 +51,7 @@ from usvplan.coverage import ROUGH, Coverage, CoverageMeter
 from usvplan.errors import PlanningError
 from usvplan.fill import gap_targets
 from usvplan.forked import SharedLeast, side_by_side
-from usvplan.geometry import XY, Mask, Points, length
+from usvplan.geometry import XY, Mask, Points, as_points, length
 from usvplan.grid.dilate import near_within, turnable
 from usvplan.grid.follow import FollowGrid
 from usvplan.grid.paths import PathFinder, geodesic_distances
@@ -499,9 +499,7 @@ SPIKE_RADII = 4.0
 
 def _route_points(parts: list[Part]) -> Points:
     """The route of the parts as one polyline, ``(n, 2)`` metres (each part begins where the one before ends)."""
-    pts = np.vstack([p.points for p in parts])
-    keep = np.concatenate([[True], np.hypot(*np.diff(pts, axis=0).T) > 1e-9])
-    return pts[keep]
+    return as_points(np.vstack([p.points for p in parts]))
 
 
 def _beaten(parts: list[Part], shortest: SharedLeast | None) -> bool:
