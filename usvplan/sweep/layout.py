@@ -321,6 +321,17 @@ class _Tour:
     cut_m: float | None
     shortest: SharedLeast | None
     as_sailed: AsSailed | None
+    #: The last route sailed, with its parts: the turns on the spot and the floor ask for the same one.
+    last_sailed: list[tuple[list[Part], tuple[Points, tuple[XY, ...]]]] = dataclasses.field(default_factory=list)
+
+    def sailed(self, parts: list[Part]) -> tuple[Points, tuple[XY, ...]]:
+        """The route of ``parts`` as the vehicle will sail it (``as_sailed``), and where it turns back on the spot."""
+        assert self.as_sailed is not None
+        if self.last_sailed and self.last_sailed[0][0] is parts:
+            return self.last_sailed[0][1]
+        got = self.as_sailed(_route_points(parts), self.finder.grid)
+        self.last_sailed[:] = [(parts, got)]
+        return got
 
     def parts(self, pieces: list[_Piece]) -> tuple[list[Part], float | None]:
         """The pieces toured as route parts, and the tour's estimated transit length, metres."""
@@ -441,7 +452,7 @@ def _floor_rounds(tour: _Tour, pieces: list[_Piece], parts: list[Part], estimate
     now: _Round = (pieces, parts, estimate)
     for _ in range(FLOOR_ROUNDS):
         meter = tour.meter(tour.radius**2 * LATE_PATCH_RADII2)
-        sailed = meter.add(tour.as_sailed(_route_points(now[1]), tour.finder.grid)[0])
+        sailed = meter.add(tour.sailed(now[1])[0])
         if sailed.percent >= SAILED_FLOOR_PCT:
             break
         more = _next_round(tour, now, sailed, meter)
@@ -466,7 +477,7 @@ def _without_turns_on_the_spot(tour: _Tour, pieces: list[_Piece], parts: list[Pa
     where = {(float(p.ways[0][0][2][0, 0]), float(p.ways[0][0][2][0, 1])): k for k, p in enumerate(pieces) if p.ways[0][0][0] == "gap"}
     if not where:
         return pieces, parts, estimate
-    _, back_at = tour.as_sailed(_route_points(parts), tour.finder.grid)
+    _, back_at = tour.sailed(parts)
     if not back_at:
         return pieces, parts, estimate
     res = tour.world.spec.resolution
