@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from usvplan.errors import ParameterError
-from usvplan.order import Tour, TourProblem, solve, tour_cost
+from usvplan.order import Tour, TourProblem, extend, solve, tour_cost
 
 #: Ways to sail a small random cell, entry and exit corner: the first k are offered.
 KINDS = ((0, 2), (2, 0), (1, 3), (3, 1))
@@ -105,19 +105,22 @@ def test_near_optimal_on_many_small_instances() -> None:
     assert ratio.max() <= 1.15
 
 
-def test_clusters_on_a_line() -> None:
-    # Cluster c (labels shuffled) is the segment [10 c, 10 c + 6] on the x axis,
-    # sailable either way; the start is at x = -4. The one optimum sails them
-    # left to right, each from its left end: 8 transits of 4 m.
-    n = 8
-    label = [5, 2, 7, 0, 3, 6, 1, 4]  # label[c]: the problem's index of the c-th segment
+def line_problem(n: int = 8) -> tuple[TourProblem, list[int]]:
+    """Segment c (labels shuffled) is [10 c, 10 c + 6] on the x axis, either way; the start at x = -4; and the labels."""
+    label = [5, 2, 7, 0, 3, 6, 1, 4][:n]
     points = np.zeros((2 * n + 1, 2))
     variants: list[tuple[tuple[int, int], ...]] = [()] * n
     for c in range(n):
         points[2 * c, 0], points[2 * c + 1, 0] = 10.0 * c, 10.0 * c + 6.0
         variants[label[c]] = ((2 * c, 2 * c + 1), (2 * c + 1, 2 * c))
     points[2 * n, 0] = -4.0
-    problem = TourProblem(euclidean(points), tuple(variants), 2 * n)
+    return TourProblem(euclidean(points), tuple(variants), 2 * n), label
+
+
+def test_clusters_on_a_line() -> None:
+    # The one optimum sails the segments left to right, each from its left end: 8 transits of 4 m.
+    n = 8
+    problem, label = line_problem(n)
     tour = solve(problem)
     assert tour.order == tuple((label[c], 0) for c in range(n))
     assert tour.cost == pytest.approx(4.0 * n)
@@ -125,6 +128,46 @@ def test_clusters_on_a_line() -> None:
     free = solve(TourProblem(problem.cost, problem.variants))
     assert free.cost == pytest.approx(4.0 * (n - 1))
     assert free.order in (tuple((label[c], 0) for c in range(n)), tuple((label[c], 1) for c in reversed(range(n))))
+
+
+def test_extend_inserts_each_missing_segment_in_its_own_gap() -> None:
+    # Every other segment toured left to right: each of the others is cheapest in the gap it
+    # belongs to (4 + 4 m for the 14 m it replaces), sailed left to right, the last after the end.
+    problem, label = line_problem()
+    partial = [(label[c], 0) for c in range(0, 8, 2)]
+    tour = extend(problem, partial, max_rounds=0)
+    assert tour.order == tuple((label[c], 0) for c in range(8))
+    assert tour.cost == pytest.approx(32.0)
+
+
+def test_extend_from_the_wrong_way_round_is_mended_by_the_local_search() -> None:
+    problem, label = line_problem()
+    backwards = [(label[c], 1) for c in reversed(range(0, 8, 2))]
+    assert extend(problem, backwards, max_rounds=0).cost > 32.0 + 1.0
+    assert extend(problem, backwards).cost == pytest.approx(32.0)
+
+
+def test_extend_never_lengthens_the_tour_it_starts_from() -> None:
+    rng = np.random.default_rng(7)
+    for _ in range(40):
+        problem = random_problem(rng, 5, 9)
+        greedy = solve(problem, max_rounds=0)
+        tour = extend(problem, greedy.order)
+        assert_valid(problem, tour)
+        assert tour.cost <= greedy.cost + 1e-9
+        # From a tour of some of the clusters, a tour of all of them.
+        some = [step for step in greedy.order if step[0] % 3]
+        assert_valid(problem, extend(problem, some))
+    # From none: every cluster inserted, then improved.
+    problem = random_problem(rng, 6, 6)
+    assert extend(problem, []).cost <= 1.15 * brute_force(problem)
+
+
+@pytest.mark.parametrize(("order", "words"), [([(0, 0), (0, 1)], "twice"), ([(0, 2)], "no cluster"), ([(2, 0)], "no cluster")])
+def test_extend_validation(order: list[tuple[int, int]], words: str) -> None:
+    problem = TourProblem(np.ones((4, 4)), (((0, 1), (1, 0)), ((2, 3), (3, 2))))
+    with pytest.raises(ParameterError, match=words):
+        extend(problem, order)
 
 
 def test_asymmetric_costs_against_brute_force() -> None:

@@ -173,7 +173,7 @@ def test_floor_rounds_visit_what_the_route_as_sailed_leaves(dalian: LoadedWorld,
     from usvplan.pipeline import _as_sailed
 
     mission = MissionParams(sweep=SweepParams(spacing_m=283.0, angle_deg=0.0))
-    params, smoothed = mission.layout_sweep, _as_sailed(mission)
+    params, smoothed = mission.layout_sweep, _as_sailed(mission, dalian.world)
     assert smoothed is not None
     # No gap rounds on the route as laid: what is visited is for the route as sailed alone.
     monkeypatch.setattr(layout, "GAP_ROUNDS", 0)
@@ -187,9 +187,30 @@ def test_floor_rounds_visit_what_the_route_as_sailed_leaves(dalian: LoadedWorld,
     floored = cell_layout(dalian.area_local, dalian.world, params, 141.5, as_sailed=smoothed)
     before, after = _sailed_pct(bare, dalian.world, smoothed), _sailed_pct(floored, dalian.world, smoothed)
     assert not any(leg.kind == "fill" for leg in bare.legs) and any(leg.kind == "fill" for leg in floored.legs)
-    # The visits are for the route as sailed: it searches more, and its laid route is no shorter.
-    assert after > before + 0.5
+    # The visits are for the route as sailed: it searches more (0.48 of a point; the floor's points where a
+    # vehicle of the radius would stray near land are left out again), and its laid route is no shorter.
+    assert after > before + 0.25
     assert route_length(floored) > route_length(bare)
+
+
+def test_no_gap_point_is_visited_where_a_vehicle_of_the_radius_strays_near_land(dalian: LoadedWorld) -> None:
+    # The route as sailed, with every vertex of the laid route called a place where the vehicle strays
+    # nearer land than the safety distance: no gap point is kept, though the floor asks for them.
+    mission = MissionParams(sweep=SweepParams(spacing_m=283.0, angle_deg=0.0))
+    params = mission.layout_sweep
+    assert params.turn_radius_m is not None
+
+    def calm(points, grid):  # type: ignore[no-untyped-def]
+        return points, (), ()
+
+    def stray(points, grid):  # type: ignore[no-untyped-def]
+        return points, (), tuple((float(x), float(y)) for x, y in points)
+
+    kept = cell_layout(dalian.area_local, dalian.world, params, 141.5, as_sailed=calm)
+    dropped = cell_layout(dalian.area_local, dalian.world, params, 141.5, as_sailed=stray)
+    assert any(leg.kind == "fill" for leg in kept.legs)
+    assert not any(leg.kind == "fill" for leg in dropped.legs)
+    assert route_length(dropped) < route_length(kept)
 
 
 @pytest.mark.skipif(not fork_available(), reason="forking needs two cores and the fork start method")
@@ -425,9 +446,9 @@ def test_a_lane_is_cut_back_where_the_way_on_turns_back_along_it(tiny_world, mon
     with monkeypatch.context() as m:
         m.setattr(layout, "_cut_turn_backs", lambda parts, grid, max_m: parts)
         whole, whole_heads_back = first_lane_end(radius)
-    # Uncut, the lane's way on turns back out of the notch; cut, it leaves level with the corner, at most a radius short.
+    # Uncut, the lane's way on turns back out of the notch; cut, it leaves level with the corner, at most CUT_RADII radii short.
     assert whole_heads_back and not cut_heads_back
-    assert whole - TURN_R - 1e-6 <= cut < whole
+    assert whole - layout.CUT_RADII * TURN_R - 1e-6 <= cut < whole
 
 
 def test_a_lane_is_not_cut_by_more_than_the_radius_nor_where_the_cut_would_cross_land(tiny_world) -> None:  # type: ignore[no-untyped-def]

@@ -176,7 +176,7 @@ def plan_mission(
     times = StageTimes()
     with times.stage("sweep"):
         # The layout plans its own lanes' band, S/2: a wider spacing than the sweep width is the user's choice.
-        plan = plan if plan is not None else lay(area, world, params.layout_sweep, params.sweep.spacing_m / 2.0, _as_sailed(params))
+        plan = plan if plan is not None else lay(area, world, params.layout_sweep, params.sweep.spacing_m / 2.0, _as_sailed(params, world))
     with times.stage("true_world"):
         avoider, sw = vehicle_world(world, true_world(world, unknown, params.sensor.range_m), params)
     with times.stage("simulate"):
@@ -235,15 +235,18 @@ def sail_check(smoothed: Points, waypoints: Points, world: GridWorld, unknown: B
     return SailedCheck(follow=follow, sailed=sailed, clearances=tuple(clearances(list(sailed.tracks), world.obstacles, unknown, world.spec)))
 
 
-def _as_sailed(params: MissionParams) -> AsSailed | None:
-    """The chart-aware layout's route as it will be sailed: every corner smoothed as :class:`_Smoother` does (``None``: not smoothed)."""
+def _as_sailed(params: MissionParams, world: GridWorld) -> AsSailed | None:
+    """The chart-aware layout's route as it will be sailed: every corner smoothed as :class:`_Smoother` does,
+    and its tight stretches sailed as the report sails them (:func:`sail_check`; ``None``: not smoothed)."""
     if not (params.smooth and params.planner in SMOOTHED):
         return None
     radius = params.aimed_turn_radius_m
 
-    def sailed(points: Points, grid: FollowGrid) -> tuple[Points, tuple[XY, ...]]:
+    def sailed(points: Points, grid: FollowGrid) -> tuple[Points, tuple[XY, ...], tuple[XY, ...]]:
         smoothed, _, stats = smooth_spans(points, [], grid, radius, every_corner=True)
-        return smoothed, stats.turned_back_at
+        check = sail_check(smoothed, simplify_clear(smoothed, world.spec.resolution / 4.0, grid), world, GeometryCollection(), radius)
+        strays = tuple(c.at for c in check.clearances if c.at is not None and c.min_m < world.safety_m)
+        return smoothed, stats.turned_back_at, strays
 
     return sailed
 

@@ -218,7 +218,7 @@ def _checked_endpoint(value: Any, m: int, param: str, lead: str) -> int:
     return int(value)
 
 
-def _checked_order(problem: TourProblem, order: Iterable[tuple[int, int]]) -> list[Step]:
+def _checked_order(problem: TourProblem, order: Iterable[tuple[int, int]], complete: bool = True) -> list[Step]:
     n = len(problem.variants)
     steps: list[Step] = []
     seen = np.zeros(n, dtype=bool)
@@ -233,7 +233,7 @@ def _checked_order(problem: TourProblem, order: Iterable[tuple[int, int]]) -> li
             raise ParameterError("order", f"sails cluster {c} twice")
         seen[c] = True
         steps.append((c, k))
-    if len(steps) != n:
+    if complete and len(steps) != n:
         raise ParameterError("order", f"misses cluster {int(np.flatnonzero(~seen)[0])}; every cluster is sailed once")
     return steps
 
@@ -288,13 +288,84 @@ def solve(problem: TourProblem, *, max_rounds: int = 50, neighbours: int = 12) -
     if not problem.variants:
         return Tour((), 0.0)
     model = _model(problem, near)
-    clusters, variants = _construct(model)
+    return _improved(problem, model, *_construct(model), rounds)
+
+
+def _improved(problem: TourProblem, model: _Model, clusters: IntArray, variants: IntArray, rounds: int) -> Tour:
+    """The tour from ``clusters`` and ``variants``, after up to ``rounds`` improvement rounds."""
     if rounds:
         path = _Path(model, clusters, variants)
         _improve(path, rounds)
         clusters, variants = path.clu[1:-1], path.var[1:-1]
     order = tuple(zip(clusters.tolist(), variants.tolist(), strict=True))
     return Tour(order, tour_cost(problem, order))
+
+
+def extend(problem: TourProblem, order: Iterable[tuple[int, int]], *, max_rounds: int = 50, neighbours: int = 12) -> Tour:
+    """A tour of all the clusters from a tour of some of them: the others inserted, then improved.
+
+    The layout's later rounds add a few clusters (gap points) to a tour
+    already solved, or take some out: started from that tour, the local
+    search keeps what the earlier solve found (by LKH, often shorter than
+    the local search finds from scratch) and costs a fraction of a new solve.
+
+    Parameters
+    ----------
+    problem
+        The clusters, their variants and the transit costs.
+    order
+        (cluster index, variant index) pairs of some of the clusters, each
+        at most once, in sailing order. Every other cluster is inserted, in
+        the order of its index, in the gap and variant where it adds least
+        to the transits.
+    max_rounds, neighbours
+        As for :func:`solve`.
+
+    Returns
+    -------
+    Tour
+        The order, and its cost in metres as :func:`tour_cost` gives it.
+
+    Raises
+    ------
+    ParameterError
+        ``order`` repeats a cluster or names one or a variant that does not
+        exist; ``max_rounds`` below 0 or ``neighbours`` below 1.
+    """
+    steps = _checked_order(problem, order, complete=False)
+    rounds = _checked_count(max_rounds, "max_rounds", 0)
+    near = _checked_count(neighbours, "neighbours", 1)
+    if not problem.variants:
+        return Tour((), 0.0)
+    model = _model(problem, near)
+    clusters = np.array([c for c, _ in steps], dtype=np.intp)
+    variants = np.array([k for _, k in steps], dtype=np.intp)
+    seen = np.zeros(len(problem.variants), dtype=bool)
+    seen[clusters] = True
+    for c in np.flatnonzero(~seen):
+        clusters, variants = _inserted(model, clusters, variants, int(c))
+    return _improved(problem, model, clusters, variants, rounds)
+
+
+def _inserted(model: _Model, clusters: IntArray, variants: IntArray, c: int) -> tuple[IntArray, IntArray]:
+    """The path with cluster ``c`` inserted in the gap, and the variant, that add least to its transits (penalised)."""
+    get = model.costs.get
+    m = clusters.size
+    ent, ext = model.ent[c], model.ext[c]
+    into = np.zeros((m + 1, ent.size))  # from the cluster before gap g into c
+    out = np.zeros((m + 1, ent.size))  # from c into the cluster after gap g
+    old = np.zeros(m + 1)  # the transit that gap g replaces
+    if m:
+        exits, entries = model.ext[clusters, variants], model.ent[clusters, variants]
+        into[1:] = get(exits[:, None], ent[None, :])
+        out[:-1] = get(ext[None, :], entries[:, None])
+        old[1:-1] = get(exits[:-1], entries[1:])
+    if model.start is not None:
+        into[0] = get(model.start, ent)
+        if m:
+            old[0] = get(model.start, entries[0])
+    g, k = divmod(int(np.argmin(into + out - old[:, None])), ent.size)
+    return np.insert(clusters, g, c), np.insert(variants, g, k)
 
 
 @dataclass(frozen=True, eq=False)

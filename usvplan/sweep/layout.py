@@ -55,7 +55,7 @@ from usvplan.geometry import XY, Mask, Points, as_points, length
 from usvplan.grid.dilate import near_within, turnable
 from usvplan.grid.follow import FollowGrid
 from usvplan.grid.paths import PathFinder, geodesic_distances
-from usvplan.order import TourProblem, best_tour
+from usvplan.order import TourProblem, best_tour, extend
 from usvplan.sweep.base import Lane, Leg, LegKind, SweepParams, SweepPlan
 from usvplan.sweep.cells import Cell, Stretch, decompose, stretches
 from usvplan.sweep.frame import Frame, frame_for
@@ -66,9 +66,10 @@ from usvplan.world import GridWorld
 TourUnit = Literal["stretches", "cells"]
 
 #: The route as the vehicle will sail it, from the route as laid (``(n, 2)`` metres each way) and the free
-#: cells its curves keep to: the corners smoothed as the pipeline smooths them; and where it turns back
-#: on the spot, no U-turn of the turning radius being clear there (metres).
-AsSailed = Callable[[Points, FollowGrid], tuple[Points, tuple[XY, ...]]]
+#: cells its curves keep to: the corners smoothed as the pipeline smooths them; where it turns back on
+#: the spot, no U-turn of the turning radius being clear there; and where a vehicle of the radius sailing
+#: its tight stretches strays nearer an obstacle than the safety distance (metres).
+AsSailed = Callable[[Points, FollowGrid], tuple[Points, tuple[XY, ...], tuple[XY, ...]]]
 
 
 @dataclass
@@ -322,10 +323,10 @@ class _Tour:
     shortest: SharedLeast | None
     as_sailed: AsSailed | None
     #: The last route sailed, with its parts: the turns on the spot and the floor ask for the same one.
-    last_sailed: list[tuple[list[Part], tuple[Points, tuple[XY, ...]]]] = dataclasses.field(default_factory=list)
+    last_sailed: list[tuple[list[Part], tuple[Points, tuple[XY, ...], tuple[XY, ...]]]] = dataclasses.field(default_factory=list)
 
-    def sailed(self, parts: list[Part]) -> tuple[Points, tuple[XY, ...]]:
-        """The route of ``parts`` as the vehicle will sail it (``as_sailed``), and where it turns back on the spot."""
+    def sailed(self, parts: list[Part]) -> tuple[Points, tuple[XY, ...], tuple[XY, ...]]:
+        """The route of ``parts`` as the vehicle will sail it (``as_sailed``), where it turns back on the spot, and where it strays near land."""
         assert self.as_sailed is not None
         if self.last_sailed and self.last_sailed[0][0] is parts:
             return self.last_sailed[0][1]
@@ -333,10 +334,10 @@ class _Tour:
         self.last_sailed[:] = [(parts, got)]
         return got
 
-    def parts(self, pieces: list[_Piece]) -> tuple[list[Part], float | None]:
-        """The pieces toured as route parts, and the tour's estimated transit length, metres."""
-        order, estimate = _order(pieces, self.finder, self.start)
-        return _parts(pieces, order, self.finder, self.start, self.cut_m), estimate
+    def round(self, pieces: list[_Piece], previous: _Order | None = None) -> _Round:
+        """The pieces toured (from ``previous``, a tour of some of them: :func:`_order`) as a round."""
+        order, estimate = _order(pieces, self.finder, self.start, previous)
+        return pieces, _parts(pieces, order, self.finder, self.start, self.cut_m), estimate, order
 
     def meter(self, least_m2: float | None = None) -> CoverageMeter:
         """A meter of the route's footprint over the target, counting patches of ``least_m2`` (``None``: the meter's own least)."""
@@ -364,8 +365,9 @@ def _toured(
     left out (:func:`_without_turns_on_the_spot`); and where the laid route
     searches less than :data:`SAILED_LOSS_PCT` over :data:`SAILED_FLOOR_PCT`
     of the target, up to :data:`FLOOR_ROUNDS` more while the route as the
-    vehicle will sail it searches less than the floor (:func:`_floor_rounds`). Lanes
-    are cut back by up to ``cut_m`` where a way turns back along them
+    vehicle will sail it searches less than the floor (:func:`_floor_rounds`),
+    their points checked for turns on the spot in turn. Lanes
+    are cut back by up to :data:`CUT_RADII` times ``cut_m`` (the turning radius) where a way turns back along them
     (:func:`_cut_turn_backs`; ``None``: never).
 
     Each round only adds to the route, so once the route is longer than
@@ -383,33 +385,33 @@ def _toured(
         order, estimate = _order(pieces, finder, start)
         return _parts(pieces, order, finder, start, cut_m), estimate, None
     tour = _Tour(world, finder, start, radius, target, turn, aim, cut_m, shortest, as_sailed)
-    rounds = _gap_rounds(tour, pieces)
-    if rounds is None:
+    now = _gap_rounds(tour, pieces)
+    if now is None:
         return None
-    pieces, parts, estimate = rounds
-    laid = tour.meter().add(_route_points(parts)).percent
-    if as_sailed is not None and cut_m is not None:
-        pieces, parts, estimate = _without_turns_on_the_spot(tour, pieces, parts, estimate)
-        if parts is not rounds[1]:
-            laid = tour.meter().add(_route_points(parts)).percent
+    laid = tour.meter().add(_route_points(now[1])).percent
+    spared = _without_turns_on_the_spot(tour, now)
+    if spared is not now:
+        now, laid = spared, tour.meter().add(_route_points(spared[1])).percent
     if as_sailed is not None and laid < SAILED_FLOOR_PCT + SAILED_LOSS_PCT:
-        floored = _floor_rounds(tour, pieces, parts, estimate)
+        floored = _floor_rounds(tour, now)
         if floored is None:
             return None
-        if floored[1] is not parts:
-            pieces, parts, estimate = floored
-            laid = tour.meter().add(_route_points(parts)).percent
-    return parts, estimate, laid
+        if floored is not now:
+            # The floor's points, and the tour extended to them, are checked in turn.
+            now = _without_turns_on_the_spot(tour, floored)
+            laid = tour.meter().add(_route_points(now[1])).percent
+    return now[1], now[2], laid
 
 
-#: The tour's pieces, parts in sailing order, and estimated transit length (metres), as a round leaves them.
-_Round = tuple[list[_Piece], list[Part], float | None]
+#: A tour's order: (piece index, way index) in sailing order.
+_Order = list[tuple[int, int]]
+#: The tour's pieces, parts in sailing order, estimated transit length (metres) and order, as a round leaves them.
+_Round = tuple[list[_Piece], list[Part], float | None, _Order]
 
 
 def _gap_rounds(tour: _Tour, pieces: list[_Piece]) -> _Round | None:
     """The gap rounds on the route as laid (see :func:`_toured`): the pieces with their gap points, the parts, the estimate."""
-    parts, estimate = tour.parts(pieces)
-    now = (pieces, parts, estimate)
+    now = tour.round(pieces)
     for k in range(MAX_GAP_ROUNDS):
         if _beaten(now[1], tour.shortest):
             return None
@@ -428,18 +430,17 @@ def _gap_rounds(tour: _Tour, pieces: list[_Piece]) -> _Round | None:
 
 def _next_round(tour: _Tour, now: _Round, cov: Coverage, meter: CoverageMeter) -> _Round | None:
     """``now`` with gap points in the patches ``cov`` misses, toured again: ``now`` itself when there are none, ``None`` once beaten."""
-    pieces, parts, _ = now
+    pieces, parts, _, order = now
     extra = _gap_pieces(tour.world, cov, meter, parts, tour.start, tour.turn)
     if not extra:
         return now
     if _beaten(parts, tour.shortest):
         # Again before the tour, the round's longest step: another direction may have finished meanwhile.
         return None
-    parts, estimate = tour.parts(pieces + extra)
-    return pieces + extra, parts, estimate
+    return tour.round(pieces + extra, order)
 
 
-def _floor_rounds(tour: _Tour, pieces: list[_Piece], parts: list[Part], estimate: float | None) -> _Round | None:
+def _floor_rounds(tour: _Tour, now: _Round) -> _Round | None:
     """More gap rounds while the route as sailed (``tour.as_sailed``) searches less than :data:`SAILED_FLOOR_PCT` of the target.
 
     The vehicle turns on arcs: each corner of the laid route is cut, and
@@ -449,7 +450,6 @@ def _floor_rounds(tour: _Tour, pieces: list[_Piece], parts: list[Part], estimate
     patches of the route as sailed, down to the late rounds' size.
     """
     assert tour.as_sailed is not None
-    now: _Round = (pieces, parts, estimate)
     for _ in range(FLOOR_ROUNDS):
         meter = tour.meter(tour.radius**2 * LATE_PATCH_RADII2)
         sailed = meter.add(tour.sailed(now[1])[0])
@@ -462,7 +462,7 @@ def _floor_rounds(tour: _Tour, pieces: list[_Piece], parts: list[Part], estimate
     return now
 
 
-def _without_turns_on_the_spot(tour: _Tour, pieces: list[_Piece], parts: list[Part], estimate: float | None) -> _Round:
+def _without_turns_on_the_spot(tour: _Tour, now: _Round) -> _Round:
     """The tour without the gap points where the route as sailed turns back on the spot, toured again.
 
     A gap point lies where a U-turn of the turning radius fits, but the way
@@ -470,19 +470,23 @@ def _without_turns_on_the_spot(tour: _Tour, pieces: list[_Piece], parts: list[Pa
     headland, a spur of water a cell wide): the smoother then turns back on
     the spot, at the point or on the ways next to it, and a vehicle of the
     radius would cut over the land. Such a point is not visited; what it
-    was for is left, and reported, rather than sailed over land. Once: the
-    tour without them is not sailed again to be checked.
+    was for is left, and reported, rather than sailed over land. The tour
+    without them is not sailed again to be checked. ``now`` itself without
+    a turning radius (``tour.as_sailed`` or ``tour.cut_m`` ``None``).
     """
-    assert tour.as_sailed is not None
+    if tour.as_sailed is None or tour.cut_m is None:
+        return now
+    pieces, parts, _, order = now
     where = {(float(p.ways[0][0][2][0, 0]), float(p.ways[0][0][2][0, 1])): k for k, p in enumerate(pieces) if p.ways[0][0][0] == "gap"}
     if not where:
-        return pieces, parts, estimate
-    _, back_at = tour.sailed(parts)
-    if not back_at:
-        return pieces, parts, estimate
+        return now
+    _, back_at, strays_at = tour.sailed(parts)
+    if not back_at and not strays_at:
+        return now
     res = tour.world.spec.resolution
     reach = SPIKE_RADII * max(res, tour.cut_m or 0.0)
-    backs = shapely.points(np.asarray(back_at, dtype=np.float64))
+    backs = shapely.points(np.asarray(back_at, dtype=np.float64).reshape(-1, 2))
+    strays = shapely.points(np.asarray(strays_at, dtype=np.float64).reshape(-1, 2))
     drop = set()
     for j, part in enumerate(parts):
         k = where.get((float(part.points[0, 0]), float(part.points[0, 1]))) if part.kind == "point" else None
@@ -493,14 +497,14 @@ def _without_turns_on_the_spot(tour: _Tour, pieces: list[_Piece], parts: list[Pa
         near = np.hypot(*(spike - part.points[0]).T) <= reach
         if np.count_nonzero(near) < 2:
             continue
-        line = shapely.LineString(spike[near])
-        if bool(np.any(shapely.dwithin(backs, line, res) & shapely.dwithin(backs, shapely.Point(part.points[0]), reach))):
+        line, point = shapely.LineString(spike[near]), shapely.Point(part.points[0])
+        if np.any(shapely.dwithin(backs, line, res) & shapely.dwithin(backs, point, reach)) or np.any(shapely.dwithin(strays, point, reach)):
             drop.add(k)
     if not drop:
-        return pieces, parts, estimate
+        return now
+    index = np.cumsum([k not in drop for k in range(len(pieces))]) - 1
     kept = [p for k, p in enumerate(pieces) if k not in drop]
-    parts, estimate = tour.parts(kept)
-    return kept, parts, estimate
+    return tour.round(kept, [(int(index[k]), v) for k, v in order if k not in drop])
 
 
 #: A turn back on the spot this many turning radii (or cells, if more) from a gap point, on the ways
@@ -629,8 +633,22 @@ def _cell_pieces(cells: list[Cell], frame: Frame) -> list[_Piece]:
     return out
 
 
-def _order(pieces: list[_Piece], finder: PathFinder, start: XY | None) -> tuple[list[tuple[int, int]], float | None]:
-    """The tour: the pieces in order and the way each is sailed; and its estimated transit length, metres."""
+#: A round that adds at most this share of the tour's pieces extends the tour (:func:`_order`);
+#: more (the first gap round, often), and it is solved afresh.
+EXTEND_SHARE = 0.25
+
+
+def _order(pieces: list[_Piece], finder: PathFinder, start: XY | None, previous: _Order | None = None) -> tuple[_Order, float | None]:
+    """The tour: the pieces in order and the way each is sailed; and its estimated transit length, metres.
+
+    Solved afresh (:func:`usvplan.order.best_tour`), or, where the pieces
+    are those of ``previous`` (a tour of the first of them, in its own
+    indices) with at most :data:`EXTEND_SHARE` more, or fewer, from
+    ``previous`` with the others inserted (:func:`usvplan.order.extend`).
+    On the skerry's later rounds LKH solving afresh finds transits 1 to 4 %
+    shorter, for 7 to 25 times the time; but the extended tour keeps the
+    ways whose water the rounds before took as searched (``docs/benchmarks.md``).
+    """
     ends: list[XY] = []
     variants = []
     for piece in pieces:
@@ -645,7 +663,9 @@ def _order(pieces: list[_Piece], finder: PathFinder, start: XY | None) -> tuple[
         start_index = len(ends)
         ends.append(start)
     cost = geodesic_distances(finder, ends)
-    found = best_tour(TourProblem(cost=cost, variants=tuple(variants), start=start_index))
+    problem = TourProblem(cost=cost, variants=tuple(variants), start=start_index)
+    added = len(pieces) - (len(pieces) if previous is None else len(previous))
+    found = extend(problem, previous) if previous is not None and added <= EXTEND_SHARE * len(previous) else best_tour(problem)
     return list(found.order), float(found.cost) if math.isfinite(found.cost) else None
 
 
@@ -668,7 +688,7 @@ def _parts(
             else:
                 parts.append(Part("way", pts, way_kind="turn"))
             pos = (float(pts[-1, 0]), float(pts[-1, 1]))
-    return _cut_turn_backs(parts, finder.grid, cut_m)
+    return _cut_turn_backs(parts, finder.grid, None if cut_m is None else CUT_RADII * cut_m)
 
 
 def _cut_turn_backs(parts: list[Part], grid: FollowGrid, max_m: float | None) -> list[Part]:
@@ -681,8 +701,10 @@ def _cut_turn_backs(parts: list[Part], grid: FollowGrid, max_m: float | None) ->
     waypoints cuts the loop towards the coast. Where the way's first leg
     (or, into a lane, its last) turns back by more than 120 degrees, the
     lane ends (or begins) level with that leg's far end instead, if the
-    cut is at most ``max_m`` (the turning radius) and the new leg is clear.
-    The lane's band loses at most that much, beside water the way searches.
+    cut is at most ``max_m`` (:data:`CUT_RADII` turning radii: a way that
+    comes along the coast level with the lane's end, one radius or a little
+    more from it, still loops there) and the new leg is clear. The lane's
+    band loses at most that much, beside water the way searches.
     ``None``: no cut (a vehicle that turns on the spot).
     """
     if max_m is None:
@@ -701,6 +723,8 @@ def _cut_turn_backs(parts: list[Part], grid: FollowGrid, max_m: float | None) ->
     return parts
 
 
+#: Lanes are cut back by up to this many turning radii where a way turns back along them (:func:`_cut_turn_backs`).
+CUT_RADII = 1.5
 #: A way's first leg turns back along the lane when the cosine of its angle with the lane is below this (120 degrees).
 TURN_BACK_COS = -0.5
 
