@@ -55,7 +55,7 @@ from usvplan.geometry import XY, Mask, Points, as_points, length
 from usvplan.grid.dilate import near_within, turnable
 from usvplan.grid.follow import FollowGrid
 from usvplan.grid.paths import PathFinder, geodesic_distances
-from usvplan.order import TourProblem, best_tour, extend
+from usvplan.order import Tour, TourProblem, best_tour, extend
 from usvplan.sweep.base import Lane, Leg, LegKind, SweepParams, SweepPlan
 from usvplan.sweep.cells import Cell, Stretch, decompose, stretches
 from usvplan.sweep.frame import Frame, frame_for
@@ -636,6 +636,9 @@ def _cell_pieces(cells: list[Cell], frame: Frame) -> list[_Piece]:
 #: A round that adds at most this share of the tour's pieces extends the tour (:func:`_order`);
 #: more (the first gap round, often), and it is solved afresh.
 EXTEND_SHARE = 0.25
+#: Below this many pieces LKH takes a tenth to a third of a second a tour: a round then also solves
+#: afresh and keeps the shorter tour (:func:`_order`).
+EXTEND_MIN_PIECES = 300
 
 
 def _order(pieces: list[_Piece], finder: PathFinder, start: XY | None, previous: _Order | None = None) -> tuple[_Order, float | None]:
@@ -643,11 +646,13 @@ def _order(pieces: list[_Piece], finder: PathFinder, start: XY | None, previous:
 
     Solved afresh (:func:`usvplan.order.best_tour`), or, where the pieces
     are those of ``previous`` (a tour of the first of them, in its own
-    indices) with at most :data:`EXTEND_SHARE` more, or fewer, from
-    ``previous`` with the others inserted (:func:`usvplan.order.extend`).
-    On the skerry's later rounds LKH solving afresh finds transits 1 to 4 %
-    shorter, for 7 to 25 times the time; but the extended tour keeps the
-    ways whose water the rounds before took as searched (``docs/benchmarks.md``).
+    indices) with at most :data:`EXTEND_SHARE` more, or fewer, extended
+    from ``previous`` (:func:`usvplan.order.extend`), and below
+    :data:`EXTEND_MIN_PIECES` pieces solved afresh too, the shorter kept.
+    On the skerry's later rounds (360 to 510 pieces) LKH afresh finds
+    transits 1.3 to 3.8 % shorter, for 7 to 25 times the time; on smaller
+    tours it costs little, and is shorter or longer by up to 8 %
+    (``docs/benchmarks.md``).
     """
     ends: list[XY] = []
     variants = []
@@ -663,10 +668,20 @@ def _order(pieces: list[_Piece], finder: PathFinder, start: XY | None, previous:
         start_index = len(ends)
         ends.append(start)
     cost = geodesic_distances(finder, ends)
-    problem = TourProblem(cost=cost, variants=tuple(variants), start=start_index)
-    added = len(pieces) - (len(pieces) if previous is None else len(previous))
-    found = extend(problem, previous) if previous is not None and added <= EXTEND_SHARE * len(previous) else best_tour(problem)
+    found = _solved(TourProblem(cost=cost, variants=tuple(variants), start=start_index), previous)
     return list(found.order), float(found.cost) if math.isfinite(found.cost) else None
+
+
+def _solved(problem: TourProblem, previous: _Order | None) -> Tour:
+    """The tour of :func:`_order`: afresh, extended from ``previous``, or the shorter of the two."""
+    n = len(problem.variants)
+    if previous is None or n - len(previous) > EXTEND_SHARE * len(previous):
+        return best_tour(problem)
+    extended = extend(problem, previous)
+    if n >= EXTEND_MIN_PIECES:
+        return extended
+    fresh = best_tour(problem)
+    return fresh if fresh.cost < extended.cost else extended
 
 
 def _parts(
