@@ -460,6 +460,10 @@ def test_a_lane_is_not_cut_by_more_than_the_radius_nor_where_the_cut_would_cross
     np.testing.assert_allclose(back[1], [[490.0, 300.0], [490.0, 305.0], [490.0, 400.0]])
     # 20 m back is more than the radius; a way leaving sideways does not turn back; a cut through the islet is refused.
     assert layout._cut_tail(lane, np.array([[500.0, 300.0], [480.0, 305.0], [480.0, 400.0]]), grid, TURN_R) is None
+    # The layout allows CUT_RADII radii: a way that comes level with the lane 20 m back (1.33 radii) is cut to.
+    wider = layout._cut_tail(lane, np.array([[500.0, 300.0], [480.0, 305.0], [480.0, 400.0]]), grid, layout.CUT_RADII * TURN_R)
+    assert wider is not None
+    np.testing.assert_allclose(wider[0], [[100.0, 300.0], [480.0, 300.0]])
     assert layout._cut_tail(lane, np.array([[500.0, 300.0], [499.0, 320.0]]), grid, TURN_R) is None
     islet = world_of(tiny_world, [box(486.0, 306.0, 490.0, 310.0)])
     grid2 = FollowGrid(islet.spec, islet.navigable)
