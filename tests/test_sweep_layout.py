@@ -468,3 +468,33 @@ def test_a_lane_is_not_cut_by_more_than_the_radius_nor_where_the_cut_would_cross
     islet = world_of(tiny_world, [box(486.0, 306.0, 490.0, 310.0)])
     grid2 = FollowGrid(islet.spec, islet.navigable)
     assert layout._cut_tail(lane, np.array([[500.0, 300.0], [488.0, 315.0], [488.0, 400.0]]), grid2, TURN_R) is None
+
+
+def test_a_round_extends_the_tour_before_it_and_on_small_tours_keeps_the_shorter_of_that_and_a_fresh_one(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from usvplan.order import TourProblem, best_tour, extend
+
+    rng = np.random.default_rng(3)
+    points = rng.uniform(0.0, 5000.0, (41, 2))
+    cost = np.hypot(points[:, None, 0] - points[None, :, 0], points[:, None, 1] - points[None, :, 1])
+    # Twenty stretches (two ways each) and a start.
+    problem = TourProblem(cost, tuple(((2 * c, 2 * c + 1), (2 * c + 1, 2 * c)) for c in range(20)), 40)
+    before = [step for step in best_tour(problem).order if step[0] < 17]
+    calls: list[str] = []
+    monkeypatch.setattr(layout, "best_tour", lambda p: calls.append("fresh") or best_tour(p))
+    monkeypatch.setattr(layout, "extend", lambda p, o: calls.append("extend") or extend(p, o))
+    # Three more of seventeen: within EXTEND_SHARE.
+    assert 3 <= layout.EXTEND_SHARE * 17
+    monkeypatch.setattr(layout, "EXTEND_MIN_PIECES", 10)
+    assert layout._solved(problem, before) == extend(problem, before) and calls == ["extend"]
+    calls.clear()
+    monkeypatch.setattr(layout, "EXTEND_MIN_PIECES", 300)
+    small = layout._solved(problem, before)
+    assert calls == ["extend", "fresh"]
+    assert small.cost == min(extend(problem, before).cost, best_tour(problem).cost)
+    # A round that adds more than the share, and the first tour, are solved afresh.
+    calls.clear()
+    assert layout._solved(problem, before[:10]) == best_tour(problem) and calls == ["fresh"]
+    calls.clear()
+    assert layout._solved(problem, None) == best_tour(problem) and calls == ["fresh"]
