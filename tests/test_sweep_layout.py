@@ -498,3 +498,24 @@ def test_a_round_extends_the_tour_before_it_and_on_small_tours_keeps_the_shorter
     assert layout._solved(problem, before[:10]) == best_tour(problem) and calls == ["fresh"]
     calls.clear()
     assert layout._solved(problem, None) == best_tour(problem) and calls == ["fresh"]
+
+
+def test_the_short_visits_are_the_gap_points_and_the_short_lanes_that_are_pieces_by_themselves() -> None:
+    from usvplan.sweep.cells import Stretch
+
+    def lane_piece(st: Stretch, pts: np.ndarray) -> layout._Piece:
+        return layout._Piece(entries=(tuple(pts[0]), tuple(pts[-1])), ways=((("lane", st, pts),), (("lane", st, pts[::-1]),)))
+
+    short, long_ = Stretch(line=1, s=0.0, t0=0.0, t1=50.0), Stretch(line=2, s=283.0, t0=0.0, t1=500.0)
+    short_pts, long_pts, gap = np.array([[0.0, 0.0], [50.0, 0.0]]), np.array([[0.0, 283.0], [500.0, 283.0]]), np.array([[300.0, 100.0]])
+    pieces = [lane_piece(short, short_pts), lane_piece(long_, long_pts),
+              layout._Piece(entries=((300.0, 100.0),), ways=((("gap", None, gap),),))]
+    parts = [layout.Part("lane", short_pts, stretch=short), layout.Part("way", np.array([[50.0, 0.0], [300.0, 100.0]])),
+             layout.Part("point", gap), layout.Part("way", np.array([[300.0, 100.0], [0.0, 283.0]])),
+             layout.Part("lane", long_pts, stretch=long_)]
+    visits = layout._short_visits(pieces, parts, reach_m=100.0)
+    assert [(j, k) for j, k, _ in visits] == [(0, 0), (2, 2)]
+    np.testing.assert_allclose(visits[0][2], [25.0, 0.0])
+    np.testing.assert_allclose(visits[1][2], [300.0, 100.0])
+    # With a reach over the long lane's length, it is one too.
+    assert [(j, k) for j, k, _ in layout._short_visits(pieces, parts, reach_m=600.0)] == [(0, 0), (2, 2), (4, 1)]

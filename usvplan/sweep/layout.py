@@ -463,48 +463,87 @@ def _floor_rounds(tour: _Tour, now: _Round) -> _Round | None:
 
 
 def _without_turns_on_the_spot(tour: _Tour, now: _Round) -> _Round:
-    """The tour without the gap points where the route as sailed turns back on the spot, toured again.
+    """The tour without the short visits where the route as sailed turns back on the spot or strays near land.
+
+    Checked again, up to :data:`SPARE_CHECKS` times in all, while a check
+    leaves some out: the tour without them may come back the same way to
+    another visit (:func:`_spared`).
+    """
+    for _ in range(SPARE_CHECKS):
+        spared = _spared(tour, now)
+        if spared is now:
+            break
+        now = spared
+    return now
+
+
+#: How many times the route as sailed is checked for visits to leave out (:func:`_without_turns_on_the_spot`).
+SPARE_CHECKS = 3
+
+
+def _spared(tour: _Tour, now: _Round) -> _Round:
+    """The tour without the short visits where the route as sailed turns back on the spot or strays near land, toured again.
 
     A gap point lies where a U-turn of the turning radius fits, but the way
     in may come along the coast with no room beside it (the tip of a
     headland, a spur of water a cell wide): the smoother then turns back on
     the spot, at the point or on the ways next to it, and a vehicle of the
-    radius would cut over the land. Such a point is not visited; what it
-    was for is left, and reported, rather than sailed over land. The tour
-    without them is not sailed again to be checked. ``now`` itself without
-    a turning radius (``tour.as_sailed`` or ``tour.cut_m`` ``None``).
+    radius would cut over the land. The same holds for a lane shorter than
+    the reach of such a turn that is a piece of the tour by itself (at the
+    head of a creek). Such a visit is not made (:func:`_short_visits`); what
+    it was for is left, and reported, rather than sailed over land.
+    ``now`` itself where none is left out, or without a turning radius
+    (``tour.as_sailed`` or ``tour.cut_m`` ``None``).
     """
     if tour.as_sailed is None or tour.cut_m is None:
         return now
     pieces, parts, _, order = now
-    where = {(float(p.ways[0][0][2][0, 0]), float(p.ways[0][0][2][0, 1])): k for k, p in enumerate(pieces) if p.ways[0][0][0] == "gap"}
-    if not where:
+    res = tour.world.spec.resolution
+    reach = SPIKE_RADII * max(res, tour.cut_m)
+    visits = _short_visits(pieces, parts, reach)
+    if not visits:
         return now
     _, back_at, strays_at = tour.sailed(parts)
     if not back_at and not strays_at:
         return now
-    res = tour.world.spec.resolution
-    reach = SPIKE_RADII * max(res, tour.cut_m or 0.0)
     backs = shapely.points(np.asarray(back_at, dtype=np.float64).reshape(-1, 2))
     strays = shapely.points(np.asarray(strays_at, dtype=np.float64).reshape(-1, 2))
     drop = set()
-    for j, part in enumerate(parts):
-        k = where.get((float(part.points[0, 0]), float(part.points[0, 1]))) if part.kind == "point" else None
-        if k is None:
-            continue
-        # The way in, the point and the way out, as far as a turn at the point reaches.
+    for j, k, centre in visits:
+        # The way in, the visit and the way out, as far as a turn there reaches.
         spike = np.vstack([parts[i].points for i in range(max(j - 1, 0), min(j + 2, len(parts)))])
-        near = np.hypot(*(spike - part.points[0]).T) <= reach
+        near = np.hypot(*(spike - centre).T) <= reach
         if np.count_nonzero(near) < 2:
             continue
-        line, point = shapely.LineString(spike[near]), shapely.Point(part.points[0])
+        line, point = shapely.LineString(spike[near]), shapely.Point(centre)
         if np.any(shapely.dwithin(backs, line, res) & shapely.dwithin(backs, point, reach)) or np.any(shapely.dwithin(strays, point, reach)):
             drop.add(k)
+    if all(k in drop or pieces[k].ways[0][0][0] == "gap" for k in range(len(pieces))):
+        # Not every lane: a route that searches nothing is no plan (a creek only a pivot could turn in).
+        drop = {k for k in drop if pieces[k].ways[0][0][0] == "gap"}
     if not drop:
         return now
     index = np.cumsum([k not in drop for k in range(len(pieces))]) - 1
     kept = [p for k, p in enumerate(pieces) if k not in drop]
     return tour.round(kept, [(int(index[k]), v) for k, v in order if k not in drop])
+
+
+def _short_visits(pieces: list[_Piece], parts: list[Part], reach_m: float) -> list[tuple[int, int, Points]]:
+    """The parts that visit a piece of the tour briefly: its gap points, and the lanes no longer than ``reach_m``
+    that are pieces by themselves; each with its piece and its middle (metres)."""
+    gaps = {(float(p.ways[0][0][2][0, 0]), float(p.ways[0][0][2][0, 1])): k for k, p in enumerate(pieces) if p.ways[0][0][0] == "gap"}
+    lanes = {id(p.ways[0][0][1]): k for k, p in enumerate(pieces) if p.ways[0][0][0] == "lane" and len(p.ways[0]) == 1}
+    out = []
+    for j, part in enumerate(parts):
+        if part.kind == "point":
+            k = gaps.get((float(part.points[0, 0]), float(part.points[0, 1])))
+        elif part.kind == "lane" and part.stretch is not None and length(part.points) <= reach_m:
+            k = lanes.get(id(part.stretch))
+        else:
+            k = None
+        if k is not None:
+            out.append((j, k, 0.5 * (part.points[0] + part.points[-1])))
+    return out
 
 
 #: A turn back on the spot this many turning radii (or cells, if more) from a gap point, on the ways
