@@ -361,8 +361,9 @@ def _toured(
     to :data:`MAX_GAP_ROUNDS` while the route searches less than
     :data:`GAP_AIM_PCT` of ``aim`` (``None``: the target), the water gap
     points can search. With ``as_sailed`` (and a turning radius), the gap
-    points where the route as sailed would turn back on the spot are then
-    left out (:func:`_without_turns_on_the_spot`); and where the laid route
+    points and short lanes where the route as sailed would turn back on the
+    spot, or stray nearer land than the safety distance, are then left out
+    (:func:`_without_turns_on_the_spot`); and where the laid route
     searches less than :data:`SAILED_LOSS_PCT` over :data:`SAILED_FLOOR_PCT`
     of the target, up to :data:`FLOOR_ROUNDS` more while the route as the
     vehicle will sail it searches less than the floor (:func:`_floor_rounds`),
