@@ -690,7 +690,7 @@ def _order(pieces: list[_Piece], finder: PathFinder, start: XY | None, previous:
     from ``previous`` (:func:`usvplan.order.extend`), and below
     :data:`EXTEND_MIN_PIECES` pieces solved afresh too, the shorter kept.
     On the skerry's later rounds (360 to 510 pieces) LKH afresh finds
-    transits 1.3 to 3.8 % shorter, for 7 to 25 times the time; on smaller
+    transits 1.3 to 3.6 % shorter, for 5 to 30 times the time; on smaller
     tours it costs little, and is shorter or longer by up to 8 %
     (``docs/benchmarks.md``).
     """
