@@ -319,18 +319,10 @@ def extend(problem: TourProblem, order: Iterable[tuple[int, int]], *, max_rounds
         the order of its index, in the gap and variant where it adds least
         to the transits.
     max_rounds, neighbours
-        As for :func:`solve`.
-
-    Returns
-    -------
-    Tour
-        The order, and its cost in metres as :func:`tour_cost` gives it.
-
-    Raises
-    ------
-    ParameterError
-        ``order`` repeats a cluster or names one or a variant that does not
-        exist; ``max_rounds`` below 0 or ``neighbours`` below 1.
+        As for :func:`solve`, which returns the same kind of :class:`Tour`
+        and raises the same errors for them; ``order`` raises
+        :class:`ParameterError` too where it repeats a cluster or names one,
+        or a variant, that does not exist.
     """
     steps = _checked_order(problem, order, complete=False)
     rounds = _checked_count(max_rounds, "max_rounds", 0)
