@@ -206,7 +206,7 @@ def plan_mission(
     with times.stage("metrics"):
         unknown_geom = unknown if unknown is not None else GeometryCollection()
         smoothed = smoother.stats is not None
-        gpx_route = simplify_clear(final.points, world.spec.resolution / 4.0, sw.grid) if smoothed else final.points
+        gpx_route = waypoints(final.points, sw.grid) if smoothed else final.points
         raw_m = Measured(raw, measure_route(raw, sim, world, area, unknown_geom, params))
         final_m = Measured(final, measure_route(final, sim, world, area, unknown_geom, params)) if smoothed else raw_m
         sailed = sail_check(final.points, gpx_route, world, unknown_geom, params.aimed_turn_radius_m) if smoothed else None
@@ -228,6 +228,11 @@ def plan_mission(
     )
 
 
+def waypoints(smoothed: Points, grid: FollowGrid) -> Points:
+    """The waypoints a vehicle is given for a smoothed route: its arcs' points thinned within a quarter cell, on free cells."""
+    return simplify_clear(smoothed, grid.spec.resolution / 4.0, grid)
+
+
 def sail_check(smoothed: Points, waypoints: Points, world: GridWorld, unknown: BaseGeometry, radius_m: float) -> SailedCheck:
     """The tight stretches of the ``smoothed`` route, sailed on its ``waypoints`` by a vehicle of ``radius_m`` (:mod:`usvplan.sailed`), and their clearance."""
     follow = FollowParams(radius_m=radius_m)
@@ -244,7 +249,7 @@ def _as_sailed(params: MissionParams, world: GridWorld) -> AsSailed | None:
 
     def sailed(points: Points, grid: FollowGrid) -> tuple[Points, tuple[XY, ...], tuple[XY, ...]]:
         smoothed, _, stats = smooth_spans(points, [], grid, radius, every_corner=True)
-        check = sail_check(smoothed, simplify_clear(smoothed, world.spec.resolution / 4.0, grid), world, GeometryCollection(), radius)
+        check = sail_check(smoothed, waypoints(smoothed, grid), world, GeometryCollection(), radius)
         strays = tuple(c.at for c in check.clearances if c.at is not None and c.min_m < world.safety_m)
         return smoothed, stats.turned_back_at, strays
 

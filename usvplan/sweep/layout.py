@@ -103,6 +103,11 @@ class _Piece:
     entries: tuple[XY, ...]
     ways: tuple[tuple[tuple[str, Stretch | None, Points], ...], ...]
 
+    @property
+    def kind(self) -> str:
+        """What its first way begins with: ``"gap"`` for a gap point, ``"lane"`` for a stretch or a cell."""
+        return self.ways[0][0][0]
+
 
 def cell_layout(
     area: BaseGeometry,
@@ -339,6 +344,10 @@ class _Tour:
         order, estimate = _order(pieces, self.finder, self.start, previous)
         return pieces, _parts(pieces, order, self.finder, self.start, self.cut_m), estimate, order
 
+    def laid_pct(self, parts: list[Part]) -> float:
+        """The share of the target the route of ``parts`` searches as laid, percent."""
+        return self.meter().add(_route_points(parts)).percent
+
     def meter(self, least_m2: float | None = None) -> CoverageMeter:
         """A meter of the route's footprint over the target, counting patches of ``least_m2`` (``None``: the meter's own least)."""
         r = self.radius
@@ -386,13 +395,13 @@ def _toured(
         order, estimate = _order(pieces, finder, start)
         return _parts(pieces, order, finder, start, cut_m), estimate, None
     tour = _Tour(world, finder, start, radius, target, turn, aim, cut_m, shortest, as_sailed)
-    now = _gap_rounds(tour, pieces)
-    if now is None:
+    rounds = _gap_rounds(tour, pieces)
+    if rounds is None:
         return None
-    laid = tour.meter().add(_route_points(now[1])).percent
+    now, laid = rounds
     spared = _without_turns_on_the_spot(tour, now)
     if spared is not now:
-        now, laid = spared, tour.meter().add(_route_points(spared[1])).percent
+        now, laid = spared, tour.laid_pct(spared[1])
     if as_sailed is not None and laid < SAILED_FLOOR_PCT + SAILED_LOSS_PCT:
         floored = _floor_rounds(tour, now)
         if floored is None:
@@ -400,7 +409,7 @@ def _toured(
         if floored is not now:
             # The floor's points, and the tour extended to them, are checked in turn.
             now = _without_turns_on_the_spot(tour, floored)
-            laid = tour.meter().add(_route_points(now[1])).percent
+            laid = tour.laid_pct(now[1])
     return now[1], now[2], laid
 
 
@@ -410,23 +419,25 @@ _Order = list[tuple[int, int]]
 _Round = tuple[list[_Piece], list[Part], float | None, _Order]
 
 
-def _gap_rounds(tour: _Tour, pieces: list[_Piece]) -> _Round | None:
-    """The gap rounds on the route as laid (see :func:`_toured`): the pieces with their gap points, the parts, the estimate."""
+def _gap_rounds(tour: _Tour, pieces: list[_Piece]) -> tuple[_Round, float] | None:
+    """The gap rounds on the route as laid (see :func:`_toured`), and the share of the target it then searches, percent."""
     now = tour.round(pieces)
     for k in range(MAX_GAP_ROUNDS):
         if _beaten(now[1], tour.shortest):
             return None
         # The rounds past the first ones, for what is left below the aim, take smaller patches too
-        # (the first ones: the meter's own least patch).
+        # (the first ones: the meter's own least patch; the share searched is the same either way).
         meter = tour.meter(None if k < GAP_ROUNDS else tour.radius**2 * LATE_PATCH_RADII2)
         cov = meter.add(_route_points(now[1]))
         if k >= GAP_ROUNDS and _percent_of(cov, tour.aim) >= GAP_AIM_PCT:
-            break
+            return now, cov.percent
         more = _next_round(tour, now, cov, meter)
-        if more is None or more is now:
-            return more
+        if more is None:
+            return None
+        if more is now:
+            return now, cov.percent
         now = more
-    return now
+    return now, tour.laid_pct(now[1])
 
 
 def _next_round(tour: _Tour, now: _Round, cov: Coverage, meter: CoverageMeter) -> _Round | None:
@@ -519,9 +530,9 @@ def _spared(tour: _Tour, now: _Round) -> _Round:
         line, point = shapely.LineString(spike[near]), shapely.Point(centre)
         if np.any(shapely.dwithin(backs, line, res) & shapely.dwithin(backs, point, reach)) or np.any(shapely.dwithin(strays, point, reach)):
             drop.add(k)
-    if all(k in drop or pieces[k].ways[0][0][0] == "gap" for k in range(len(pieces))):
+    if all(k in drop or pieces[k].kind == "gap" for k in range(len(pieces))):
         # Not every lane: a route that searches nothing is no plan (a creek only a pivot could turn in).
-        drop = {k for k in drop if pieces[k].ways[0][0][0] == "gap"}
+        drop = {k for k in drop if pieces[k].kind == "gap"}
     if not drop:
         return now
     index = np.cumsum([k not in drop for k in range(len(pieces))]) - 1
@@ -532,8 +543,8 @@ def _spared(tour: _Tour, now: _Round) -> _Round:
 def _short_visits(pieces: list[_Piece], parts: list[Part], reach_m: float) -> list[tuple[int, int, Points]]:
     """The parts that visit a piece of the tour briefly: its gap points, and the lanes no longer than ``reach_m``
     that are pieces by themselves; each with its piece and its middle (metres)."""
-    gaps = {(float(p.ways[0][0][2][0, 0]), float(p.ways[0][0][2][0, 1])): k for k, p in enumerate(pieces) if p.ways[0][0][0] == "gap"}
-    lanes = {id(p.ways[0][0][1]): k for k, p in enumerate(pieces) if p.ways[0][0][0] == "lane" and len(p.ways[0]) == 1}
+    gaps = {(float(p.ways[0][0][2][0, 0]), float(p.ways[0][0][2][0, 1])): k for k, p in enumerate(pieces) if p.kind == "gap"}
+    lanes = {id(p.ways[0][0][1]): k for k, p in enumerate(pieces) if p.kind == "lane" and len(p.ways[0]) == 1}
     out = []
     for j, part in enumerate(parts):
         if part.kind == "point":
