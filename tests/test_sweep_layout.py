@@ -193,7 +193,7 @@ def test_floor_rounds_visit_what_the_route_as_sailed_leaves(dalian: LoadedWorld,
     assert route_length(floored) > route_length(bare)
 
 
-def test_no_gap_point_is_visited_where_a_vehicle_of_the_radius_strays_near_land(dalian: LoadedWorld) -> None:
+def test_no_gap_point_is_visited_where_a_vehicle_of_the_radius_strays_near_land(dalian: LoadedWorld, monkeypatch: pytest.MonkeyPatch) -> None:
     # The route as sailed, with every vertex of the laid route called a place where the vehicle strays
     # nearer land than the safety distance: no gap point is kept, though the floor asks for them.
     mission = MissionParams(sweep=SweepParams(spacing_m=283.0, angle_deg=0.0))
@@ -211,6 +211,15 @@ def test_no_gap_point_is_visited_where_a_vehicle_of_the_radius_strays_near_land(
     assert any(leg.kind == "fill" for leg in kept.legs)
     assert not any(leg.kind == "fill" for leg in dropped.legs)
     assert route_length(dropped) < route_length(kept)
+    # What is left out is counted, and the report's warning of the missed water says why.
+    assert kept.left_out == 0 < dropped.left_out
+    import usvplan.pipeline
+
+    monkeypatch.setattr(usvplan.pipeline, "_as_sailed", lambda params, world: stray)
+    m = plan_mission(dalian.world, dalian.area_local, mission)
+    assert m.plan.left_out == dropped.left_out
+    missed = [w for w in mission_warnings(m) if "is not searched by the route" in w]
+    assert len(missed) == 1 and f"; {dropped.left_out} gap visit(s) or short lane(s) left out" in missed[0]
 
 
 @pytest.mark.skipif(not fork_available(), reason="forking needs two cores and the fork start method")

@@ -131,6 +131,7 @@ class Cells:
     tour_estimate_m: float | None
     planned_coverage_percent: float | None
     too_narrow_to_turn_m2: float | None
+    visits_left_out: int
     one_pass: bool
 
 
@@ -461,7 +462,7 @@ def _coverage_warnings(m: Mission) -> list[str]:
         share = 100.0 * cov.missed_m2 / cov.reachable_water_m2 if cov.reachable_water_m2 > 0 else 0.0
         out.append(f"{cov.missed_m2 / 1e6:.3f} km2 ({share:.2f} %) of the water to search is not searched by the route, "
                    f"in {cov.missed_count_all} piece(s): {cov.missed_count} patch(es) of {cov.min_missed_m2 / 1e6:.3f} km2 or more "
-                   f"drawn on the map, the largest {cov.missed_largest_m2 / 1e6:.3f} km2{_narrow_note(m)}")
+                   f"drawn on the map, the largest {cov.missed_largest_m2 / 1e6:.3f} km2{_narrow_note(m)}{_left_out_note(m)}")
     water = cov.reachable_water_m2 + cov.unreachable_water_m2 + cov.out_of_reach_m2
     # Water beyond what only the sensor sees is out of reach too (the simulation knows the true world).
     unseen = ", or cut off by obstacles on no chart (--unknown)" if not m.unknown.is_empty else ""
@@ -484,6 +485,15 @@ def _narrow_note(m: Mission) -> str:
         return ""
     return (f"; {narrow / 1e6:.3f} km2 of the water lies up channels too narrow for a U-turn of the turning radius "
             f"{m.turn_radius_m:.1f} m, where no lane ends and no gap is visited (--turns-on-the-spot for a vehicle that can)")
+
+
+def _left_out_note(m: Mission) -> str:
+    """Why some of the missed water is: the layout does not visit what the vehicle could not sail to safely."""
+    n = m.plan.left_out
+    if n <= 0:
+        return ""
+    return (f"; {n} gap visit(s) or short lane(s) left out, where a vehicle of the turning radius {m.turn_radius_m:.1f} m "
+            "would turn back on the spot or come nearer an obstacle than the safety distance (--turns-on-the-spot for a vehicle that can)")
 
 
 def _start_warnings(m: Mission) -> list[str]:
@@ -634,6 +644,7 @@ def _cells(m: Mission) -> Cells:
         tour_estimate_m=rounded(plan.tour_estimate_m) if plan.tour_estimate_m is not None else None,
         planned_coverage_percent=rounded(plan.planned_coverage_pct, 3) if plan.planned_coverage_pct is not None else None,
         too_narrow_to_turn_m2=rounded(plan.narrow_m2),
+        visits_left_out=plan.left_out,
         one_pass=plan.one_pass,
     )
 

@@ -135,6 +135,9 @@ def _coverage(r: Report) -> list[str]:
     narrow = r.cells.too_narrow_to_turn_m2
     if narrow:
         lines.append(f"| Water up channels too narrow to turn back in (searched only as far as the footprint reaches) | {_km2(narrow)} |")
+    if r.cells.visits_left_out:
+        lines.append(f"| Gap visits and short lanes left out (a vehicle of the turning radius could not sail them clear of land) | "
+                     f"{r.cells.visits_left_out} |")
     fill = cov.gap_filling
     if fill.before is not None:
         lines.append(f"| Before gap-filling | {_pct(fill.before.percent)} ({fill.points} gap-filling points sailed) |")

@@ -189,6 +189,10 @@ class SweepPlan:
         vehicle can turn back (up channels too narrow for a U-turn of its
         turning radius: :attr:`SweepParams.turn_radius_m`), square metres:
         the route searches it only where it passes through.
+    left_out
+        Gap points and short lanes the chart-aware layout left out, where a
+        vehicle of the turning radius would turn back on the spot or come
+        nearer an obstacle than the safety distance to make them.
     one_pass
         Laid as one pass through the area that never turns back, ending at
         its far side: for a vehicle that can turn back nowhere in the
@@ -209,6 +213,7 @@ class SweepPlan:
     tour_estimate_m: float | None = None
     planned_coverage_pct: float | None = None
     narrow_m2: float = 0.0
+    left_out: int = 0
     one_pass: bool = False
 
     @classmethod

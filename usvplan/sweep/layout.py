@@ -209,6 +209,7 @@ def _plan_of(best: _Laid, world: GridWorld, reach: _Reach, params: SweepParams, 
         tour_estimate_m=best.estimate,
         planned_coverage_pct=best.coverage_pct,
         narrow_m2=_narrow_m2(world, reach),
+        left_out=best.left_out,
     )
 
 
@@ -252,6 +253,7 @@ class _Laid:
     parts: list[Part]
     estimate: float | None
     coverage_pct: float | None = None
+    left_out: int = 0
 
     @property
     def length_m(self) -> float:
@@ -306,8 +308,8 @@ def _lay(
     )
     if toured is None:
         return None
-    parts, estimate, coverage_pct = toured
-    laid = _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate, coverage_pct=coverage_pct)
+    parts, estimate, coverage_pct, left_out = toured
+    laid = _Laid(frame=frame, lines=lines, parts=parts, estimate=estimate, coverage_pct=coverage_pct, left_out=left_out)
     if shortest is not None:
         shortest.offer(laid.length_m)
     return laid
@@ -359,7 +361,7 @@ def _toured(
     world: GridWorld, pieces: list[_Piece], finder: PathFinder, start: XY | None, radius: float, target: Mask | None,
     turn: Mask | None = None, aim: Mask | None = None, cut_m: float | None = None, shortest: SharedLeast | None = None,
     as_sailed: AsSailed | None = None,
-) -> tuple[list[Part], float | None, float | None] | None:
+) -> tuple[list[Part], float | None, float | None, int] | None:
     """The pieces toured, then, towards ``target`` (``None``: no gap visits), the gaps they leave visited.
 
     Gap points lie where the vehicle can turn back (``turn``; ``None``:
@@ -386,20 +388,21 @@ def _toured(
 
     Returns
     -------
-    (parts, estimate, coverage_pct) or None
+    (parts, estimate, coverage_pct, left_out) or None
         The route's parts in sailing order, the tour's estimated transit
-        length (metres) and the laid route's coverage of ``target``
-        (percent; ``None`` without one); ``None`` where the laying stopped.
+        length (metres), the laid route's coverage of ``target`` (percent;
+        ``None`` without one) and how many visits were left out as the
+        vehicle could not sail them; ``None`` where the laying stopped.
     """
     if target is None:
         order, estimate = _order(pieces, finder, start)
-        return _parts(pieces, order, finder, start, cut_m), estimate, None
+        return _parts(pieces, order, finder, start, cut_m), estimate, None, 0
     tour = _Tour(world, finder, start, radius, target, turn, aim, cut_m, shortest, as_sailed)
     rounds = _gap_rounds(tour, pieces)
     if rounds is None:
         return None
     now, laid = rounds
-    spared = _without_turns_on_the_spot(tour, now)
+    spared, left_out = _without_turns_on_the_spot(tour, now)
     if spared is not now:
         now, laid = spared, tour.laid_pct(spared[1])
     if as_sailed is not None and laid < SAILED_FLOOR_PCT + SAILED_LOSS_PCT:
@@ -408,9 +411,9 @@ def _toured(
             return None
         if floored is not now:
             # The floor's points, and the tour extended to them, are checked in turn.
-            now = _without_turns_on_the_spot(tour, floored)
-            laid = tour.laid_pct(now[1])
-    return now[1], now[2], laid
+            now, more = _without_turns_on_the_spot(tour, floored)
+            left_out, laid = left_out + more, tour.laid_pct(now[1])
+    return now[1], now[2], laid, left_out
 
 
 #: A tour's order: (piece index, way index) in sailing order.
@@ -474,19 +477,21 @@ def _floor_rounds(tour: _Tour, now: _Round) -> _Round | None:
     return now
 
 
-def _without_turns_on_the_spot(tour: _Tour, now: _Round) -> _Round:
-    """The tour without the short visits where the route as sailed turns back on the spot or strays near land.
+def _without_turns_on_the_spot(tour: _Tour, now: _Round) -> tuple[_Round, int]:
+    """The tour without the short visits where the route as sailed turns back on the spot or strays near land, and how many.
 
     Checked again, up to :data:`SPARE_CHECKS` times in all, while a check
     leaves some out: the tour without them may come back the same way to
     another visit (:func:`_spared`).
     """
+    left_out = 0
     for _ in range(SPARE_CHECKS):
         spared = _spared(tour, now)
         if spared is now:
             break
+        left_out += len(now[0]) - len(spared[0])
         now = spared
-    return now
+    return now, left_out
 
 
 #: How many times the route as sailed is checked for visits to leave out (:func:`_without_turns_on_the_spot`).
