@@ -54,8 +54,13 @@ def main() -> None:
                 raise SystemExit(f"{name}: usvplan failed ({proc.returncode}): {proc.stderr.strip()}")
             rep = json.loads((Path(tmp) / "report.json").read_text())
         sa, safety = rep["turning"]["sailed_at_radius"], rep["safety"]
-        print(f"| {name} | {rep['path']['length_m'] / 1000.0:.2f} | {rep['coverage']['percent']:.2f} | {safety['safety_m']:g} | {safety['min_clearance_m']:.1f} | {sa['stretches']} | {sa['max_deviation_m']:.1f} | "
-              f"{sa['min_clearance_m']:.1f} | {sa['stretches_within_safety']} |", flush=True)
+        print(f"| {name} | {rep['path']['length_m'] / 1000.0:.2f} | {rep['coverage']['percent']:.2f} | {safety['safety_m']:g} | {safety['min_clearance_m']:.1f} | {sa['stretches']} | "
+              f"{_m(sa['max_deviation_m'])} | {_m(sa['min_clearance_m'])} | {sa['stretches_within_safety']} |", flush=True)
+
+
+def _m(value: float | None) -> str:
+    """Metres to a tenth, or a dash where there is no tight stretch to measure."""
+    return "-" if value is None else f"{value:.1f}"
 
 
 if __name__ == "__main__":

@@ -387,15 +387,17 @@ def test_a_vehicle_that_turns_on_the_spot_is_laid_without_room_to_turn(tmp_path:
     # The bay's water all lies within the footprint of water wide enough to turn in; the lanes differ all the same.
     assert radius["cells"]["too_narrow_to_turn_m2"] == 0.0 == pivot["cells"]["too_narrow_to_turn_m2"]
     assert radius["path"]["length_m"] != pivot["path"]["length_m"]
-    # The tight stretches are sailed and measured either way. Laid for the radius, none comes nearer
-    # land than the safety distance here; laid for a vehicle that pivots, lanes may end where a vehicle
-    # of the radius would (the bay's pivot plan has one at 2 m since stop 25), and that is not warned of.
-    for rep in (radius, pivot):
-        assert rep["turning"]["sailed_at_radius"]["stretches"] >= 1
-    sailed = radius["turning"]["sailed_at_radius"]
-    assert sailed["stretches_within_safety"] == 0 and sailed["min_clearance_m"] >= radius["parameters"]["safety_m"]
+    # Laid for the radius, the bay's route holds it at every corner (since stop 30, its gap points
+    # offshore: it had four tight stretches, none nearer land than the safety distance), so there is
+    # no tight stretch to sail. Laid for a vehicle that pivots, lanes may end where a vehicle of the
+    # radius would turn tighter (the bay's pivot plan has one at 2 m from land since stop 25): those
+    # are sailed and measured, and not warned of, as that vehicle pivots.
+    turning = radius["turning"]
+    assert turning["satisfied"] and turning["min_radius_m"] >= turning["turn_radius_m"]
+    assert turning["sailed_at_radius"]["stretches"] == 0 == turning["sailed_at_radius"]["stretches_within_safety"]
+    assert not any("tighter than the turning radius" in w for w in radius["warnings"])
+    assert pivot["turning"]["sailed_at_radius"]["stretches"] >= 1
     assert not any("tight stretch" in w for w in pivot["warnings"])
-    assert radius["turning"]["sailed_at_radius"]["stretches"] <= pivot["turning"]["sailed_at_radius"]["stretches"]
 
 
 def test_a_river_too_narrow_to_turn_in_is_planned_as_one_pass_and_the_report_says_so(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]

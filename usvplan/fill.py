@@ -9,6 +9,16 @@ footprint's radius of it, and takes that as a point to sail to; the disk of
 the footprint round it counts as searched, and the patch is visited again
 until what is left of it is smaller than the minimum or out of reach.
 
+Offshore (``offshore=True``, the chart-aware layout's gap rounds): where
+one point can search all that is left of the patch, the point is instead
+the reachable cell within the footprint's radius of every cell of it that
+lies farthest off the edge of the reachable water (up to the radius;
+nearest the patch's farthest cell among equals). Most patches lie against a
+coast, and their deepest point's nearest reachable cell is at the safety
+distance from the land: the visit went in to the coast and turned back
+there. From offshore it goes only as far as the patch needs and turns in
+open water (``docs/design.md``, Gaps).
+
 The points are sailed as transits by the mission's avoider
 (:func:`usvplan.sim.sail_on`), and coverage is measured again on the route
 actually sailed, transits included.
@@ -21,6 +31,7 @@ from collections.abc import Sequence
 
 import numpy as np
 from scipy import ndimage
+from scipy.spatial import ConvexHull, QhullError
 
 from usvplan.coverage import MissedPatch
 from usvplan.geometry import XY, Mask
@@ -35,6 +46,7 @@ def gap_targets(
     min_area_m2: float,
     start: XY,
     max_points: int = 400,
+    offshore: bool = False,
 ) -> list[XY]:
     """Points to sail to, in order, to search the missed patches.
 
@@ -54,6 +66,9 @@ def gap_targets(
         Where the vehicle is, metres.
     max_points
         At most this many points.
+    offshore
+        Visit a patch one point can search from the farthest such point off
+        the edge of the reachable water (see the module's description).
     """
     spec = world.spec
     res = spec.resolution
@@ -90,6 +105,8 @@ def gap_targets(
             m = int(np.argmax(depth))
             mr, mc = divmod(m, left.shape[1])
             tr, tc = int(ir[mr, mc]), int(ic[mr, mc])
+            if offshore:
+                tr, tc = _offshore(left, reach, res, radius_m, (mr, mc)) or (tr, tc)
             x, y = spec.xy(r0 + tr, c0 + tc)
             out.append((float(x), float(y)))
             pos = out[-1]
@@ -99,3 +116,35 @@ def gap_targets(
             if int(left.sum()) == before:
                 break
     return out
+
+
+def _offshore(left: Mask, reach: Mask, res: float, radius_m: float, deepest: tuple[int, int]) -> tuple[int, int] | None:
+    """The cell of ``reach`` within ``radius_m`` of every cell of ``left`` that lies farthest off the edge of ``reach``.
+
+    Distances are up to ``radius_m`` (farther off is no better); among
+    equals, the cell nearest the farthest cell of ``left``. ``None`` where no
+    cell of ``reach`` is within the radius of all of ``left``. ``deepest`` is
+    a cell of ``left``; cells are ``(row, col)`` of the crop, ``res`` metres.
+    """
+    pr, pc = np.nonzero(left)
+    if len(pr) >= 3:
+        # The farthest cell of a set from any point is a corner of its hull.
+        try:
+            hull = ConvexHull(np.column_stack([pr, pc]).astype(np.float64)).vertices
+            pr, pc = pr[hull], pc[hull]
+        except QhullError:  # in a line: every cell is kept
+            pass
+    qr, qc = np.nonzero(reach)
+    # A cell that searches all of ``left`` is within the radius of its deepest cell, to begin with.
+    near = np.hypot(qr - deepest[0], qc - deepest[1]) * res <= radius_m
+    qr, qc = qr[near], qc[near]
+    if not len(qr):
+        return None
+    far = np.sqrt(((qr[:, None] - pr[None, :]) ** 2 + (qc[:, None] - pc[None, :]) ** 2).max(axis=1)) * res
+    ok = np.flatnonzero(far <= radius_m)
+    if not len(ok):
+        return None
+    off = ndimage.distance_transform_edt(reach, sampling=res)[qr[ok], qc[ok]]
+    # Off the edge up to the radius; then the least reach to the patch's far side (in metres, a hair's weight).
+    best = ok[int(np.argmax(np.minimum(off, radius_m) - 1e-3 * far[ok]))]
+    return int(qr[best]), int(qc[best])

@@ -874,8 +874,9 @@ def _gap_pieces(
 
     The legs' footprint is measured on the grid (:class:`usvplan.coverage.CoverageMeter`)
     against the water the vehicle can reach from the navigable water, and
-    the missed patches get gap-filling points (:func:`usvplan.fill.gap_targets`).
-    Ordered with the lanes, a row of them along a coast is sailed as a pass
+    the missed patches get gap-filling points (:func:`usvplan.fill.gap_targets`,
+    offshore: a patch one point can search is visited from as far off the
+    coast as that allows). Ordered with the lanes, a row of them along a coast is sailed as a pass
     along it, each joined to its neighbours by the shortest way.
     """
     if not cov.missed_count:
@@ -883,7 +884,7 @@ def _gap_pieces(
     first = start if start is not None else (float(parts[0].points[0, 0]), float(parts[0].points[0, 1]))
     # ``turn`` lies in the navigable water (:func:`usvplan.grid.dilate.turnable`).
     reach = world.navigable if turn is None else turn
-    targets = gap_targets(world, reach, cov.patches, meter.radius_m, meter.min_missed_m2, first)
+    targets = gap_targets(world, reach, cov.patches, meter.radius_m, meter.min_missed_m2, first, offshore=True)
     return [_Piece(entries=(p,), ways=((("gap", None, np.array([p], dtype=np.float64)),),)) for p in targets]
 
 
