@@ -30,6 +30,7 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+import numpy.typing as npt
 from scipy import ndimage
 from scipy.spatial import ConvexHull, QhullError
 
@@ -100,13 +101,15 @@ def gap_targets(
         # What lies beyond the footprint of every reachable cell cannot be searched from there: the
         # rest of the patch can (a patch up a narrow creek is searched as far as the footprint reaches).
         left &= dreach <= radius_m
+        # How far each cell lies off the edge of the reachable water, for offshore points.
+        off = ndimage.distance_transform_edt(reach, sampling=res) if offshore else None
         while left.any() and left.sum() * cell >= min_area_m2 and len(out) < max_points:
             depth = ndimage.distance_transform_edt(left, sampling=res)
             m = int(np.argmax(depth))
             mr, mc = divmod(m, left.shape[1])
             tr, tc = int(ir[mr, mc]), int(ic[mr, mc])
-            if offshore:
-                tr, tc = _offshore(left, reach, res, radius_m, (mr, mc)) or (tr, tc)
+            if off is not None:
+                tr, tc = _offshore(left, reach, off, res, radius_m, (mr, mc)) or (tr, tc)
             x, y = spec.xy(r0 + tr, c0 + tc)
             out.append((float(x), float(y)))
             pos = out[-1]
@@ -118,15 +121,20 @@ def gap_targets(
     return out
 
 
-def _offshore(left: Mask, reach: Mask, res: float, radius_m: float, deepest: tuple[int, int]) -> tuple[int, int] | None:
+def _offshore(
+    left: Mask, reach: Mask, off: npt.NDArray[np.float64], res: float, radius_m: float, deepest: tuple[int, int]
+) -> tuple[int, int] | None:
     """The cell of ``reach`` within ``radius_m`` of every cell of ``left`` that lies farthest off the edge of ``reach``.
 
-    Distances are up to ``radius_m`` (farther off is no better); among
-    equals, the cell nearest the farthest cell of ``left``. ``None`` where no
-    cell of ``reach`` is within the radius of all of ``left``. ``deepest`` is
-    a cell of ``left``; cells are ``(row, col)`` of the crop, ``res`` metres.
+    ``off`` is each cell's distance off that edge, metres; distances count
+    up to ``radius_m`` (farther off is no better); among equals, the cell
+    nearest the farthest cell of ``left``. ``None`` where no cell of
+    ``reach`` is within the radius of all of ``left``. ``deepest`` is a cell
+    of ``left``; cells are ``(row, col)`` of the crop, ``res`` metres.
     """
     pr, pc = np.nonzero(left)
+    if max(int(pr.max() - pr.min()), int(pc.max() - pc.min())) * res > 2.0 * radius_m:
+        return None  # wider than the footprint: no one point searches it
     if len(pr) >= 3:
         # The farthest cell of a set from any point is a corner of its hull.
         try:
@@ -144,7 +152,6 @@ def _offshore(left: Mask, reach: Mask, res: float, radius_m: float, deepest: tup
     ok = np.flatnonzero(far <= radius_m)
     if not len(ok):
         return None
-    off = ndimage.distance_transform_edt(reach, sampling=res)[qr[ok], qc[ok]]
     # Off the edge up to the radius; then the least reach to the patch's far side (in metres, a hair's weight).
-    best = ok[int(np.argmax(np.minimum(off, radius_m) - 1e-3 * far[ok]))]
+    best = ok[int(np.argmax(np.minimum(off[qr[ok], qc[ok]], radius_m) - 1e-3 * far[ok]))]
     return int(qr[best]), int(qc[best])
