@@ -528,3 +528,21 @@ def test_the_short_visits_are_the_gap_points_and_the_short_lanes_that_are_pieces
     np.testing.assert_allclose(visits[1][2], [300.0, 100.0])
     # With a reach over the long lane's length, it is one too.
     assert [(j, k) for j, k, _ in layout._short_visits(pieces, parts, reach_m=600.0)] == [(0, 0), (2, 2), (4, 1)]
+
+
+def test_lane_ends_at_a_slantwise_edge_of_the_area_add_to_the_estimate(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    square = box(0.0, 0.0, 1000.0, 1000.0)
+    world = tiny_world(area=square, resolution=10.0, margin=120.0, safety=5.0)
+    finder = PathFinder(FollowGrid(world.spec, world.navigable))
+    got = {}
+    for angle in (0.0, 45.0):
+        frame = frame_for(square, SweepParams(spacing_m=S, angle_deg=angle))
+        lines = stretches(world, frame, finder, S)
+        ends = 2 * sum(len(line) for line in lines)
+        got[angle] = (layout.edge_estimate(lines, frame, square, S, world.spec.resolution), ends)
+    # Square to the edges nothing; at 45 degrees (cot 1) S/4 for each end, all of them at the edges.
+    assert got[0.0][0] == pytest.approx(0.0, abs=1e-6)
+    estimate, ends = got[45.0]
+    assert ends >= 2 * 13
+    assert estimate == pytest.approx(0.25 * S * ends, rel=0.03)
+

@@ -630,8 +630,10 @@ def _directions(
 
     Without ``--angle``, the fewest-lanes direction and one every
     :data:`DIRECTION_STEP_DEG` are ranked by the stretches' length plus
-    1.5 S for each stretch (its turn or transit); the fewest-lanes one and
-    the best of the others are laid in full, and the shorter route wins.
+    1.5 S for each stretch (its turn or transit), plus what their ends at
+    the area's slantwise edges leave (:func:`edge_estimate`); the
+    fewest-lanes one and the best of the others are laid in full, and the
+    shorter route wins.
     """
     candidates = [params]
     if params.angle_deg is None:
@@ -644,7 +646,8 @@ def _directions(
         frame = frame_for(area, cand)
         lines = stretches(world, frame, finder, params.spacing_m, turn)
         if any(lines):
-            ranked.append((lay_estimate(lines, params.spacing_m), len(ranked), frame, lines))
+            edge = edge_estimate(lines, frame, area, params.spacing_m, world.spec.resolution)
+            ranked.append((lay_estimate(lines, params.spacing_m) + edge, len(ranked), frame, lines))
     if not ranked:
         return []
     given = [r for r in ranked if r[1] == 0]
@@ -658,6 +661,38 @@ def _directions(
     else:
         chosen = given + others[: DIRECTIONS_TOURED - len(given)]
     return [(frame, lines) for _, _, frame, lines in chosen]
+
+
+def edge_estimate(lines: list[list[Stretch]], frame: Frame, area: BaseGeometry, spacing_m: float, res: float) -> float:
+    """What the stretches' ends at the area's own edge add to the cheap estimate, metres.
+
+    Where the edge runs slantwise to the lanes, at an angle a, the half disc
+    of the band at every other end (the ends no turn joins along the edge)
+    leaves a triangle S/2 wide and S/2 cot(a) long between itself and the
+    edge: a gap visit, or the lane carried on, costs about that. Each end
+    within two cells of the edge counts S/4 cot(a) (cot(a) at most 4), the
+    edge's direction taken a cell either side of its nearest point. At a
+    coast an end counts nothing: coasts run every way, whatever the lanes'
+    direction, while an area's edges are few and straight. Metres, local
+    CRS; ``res`` the grid's cell.
+    """
+    ends = [st.end(frame, e) for line in lines for st in line for e in (False, True)]
+    if not ends:
+        return 0.0
+    pts = shapely.points(np.asarray(ends, dtype=np.float64))
+    edge = area.boundary
+    at = shapely.distance(pts, edge) <= 2.0 * res
+    if not at.any():
+        return 0.0
+    where = shapely.line_locate_point(edge, pts[at])
+    a = shapely.get_coordinates(shapely.line_interpolate_point(edge, np.maximum(where - res, 0.0)))
+    b = shapely.get_coordinates(shapely.line_interpolate_point(edge, where + res))
+    t = b - a
+    n = np.hypot(t[:, 0], t[:, 1])
+    ok = n > 1e-9
+    cos = np.abs(t[ok, 0] * frame.u[0] + t[ok, 1] * frame.u[1]) / n[ok]
+    cot = cos / np.sqrt(np.maximum(1.0 - cos**2, 1e-12))
+    return float(0.5 * 0.5 * spacing_m * np.minimum(cot, 4.0).sum())
 
 
 def lay_estimate(lines: list[list[Stretch]], spacing_m: float) -> float:
