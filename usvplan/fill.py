@@ -13,11 +13,11 @@ Offshore (``offshore=True``, the chart-aware layout's gap rounds): where
 one point can search all that is left of the patch, the point is instead
 the reachable cell within the footprint's radius of every cell of it that
 lies farthest off the edge of the reachable water (up to the radius;
-nearest the patch's farthest cell among equals). Most patches lie against a
+among equals, the one nearest the farthest cell of the patch). Most patches lie against a
 coast, and their deepest point's nearest reachable cell is at the safety
 distance from the land: the visit went in to the coast and turned back
 there. From offshore it goes only as far as the patch needs and turns in
-open water (``docs/design.md``, Gaps).
+open water (``docs/design.md``, Coverage and gap-filling).
 
 The points are sailed as transits by the mission's avoider
 (:func:`usvplan.sim.sail_on`), and coverage is measured again on the route
@@ -128,7 +128,7 @@ def _offshore(
 
     ``off`` is each cell's distance off that edge, metres; distances count
     up to ``radius_m`` (farther off is no better); among equals, the cell
-    nearest the farthest cell of ``left``. ``None`` where no cell of
+    whose farthest cell of ``left`` is the nearest. ``None`` where no cell of
     ``reach`` is within the radius of all of ``left``. ``deepest`` is a cell
     of ``left``; cells are ``(row, col)`` of the crop, ``res`` metres.
     """
