@@ -546,3 +546,32 @@ def test_lane_ends_at_a_slantwise_edge_of_the_area_add_to_the_estimate(tiny_worl
     assert ends >= 2 * 13
     assert estimate == pytest.approx(0.25 * S * ends, rel=0.03)
 
+
+
+def test_a_lane_end_where_the_vehicle_strays_near_land_is_cut_back(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    world = world_of(tiny_world, [])
+    params = dataclasses.replace(PARAMS, turn_radius_m=TURN_R)
+
+    def calm(points, grid):  # type: ignore[no-untyped-def]
+        return points, (), ()
+
+    first = cell_layout(AREA, world, params, as_sailed=calm)
+    lane = first.lanes[1]
+    assert lane.end is not None and lane.start is not None
+    at = lane.end
+
+    def stray(points, grid):  # type: ignore[no-untyped-def]
+        # A vehicle of the radius strays near land at that lane's end while the route goes through it.
+        near = np.hypot(points[:, 0] - at[0], points[:, 1] - at[1]) < 1.0
+        return points, (), ((at[0], at[1]),) if near.any() else ()
+
+    eased = cell_layout(AREA, world, params, as_sailed=stray)
+    ends = [p for leg in eased.legs for p in (leg.start, leg.end)]
+    assert min(math.dist(p, at) for p in ends) > 1.0
+    # The lane ends 1.5 radii short of where it did, on its own line; every other lane end is as it was.
+    back = (at[0] - layout.CUT_RADII * TURN_R * np.sign(at[0] - lane.start[0]), at[1])
+    assert min(math.dist(p, back) for p in ends) < 1e-6
+    before = {p for ln in first.lanes for p in (ln.start, ln.end)} - {at}
+    after = {p for ln in eased.lanes for p in (ln.start, ln.end)}
+    assert before <= after
+    assert route_length(eased) < route_length(first) + 1e-6

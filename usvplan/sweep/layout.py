@@ -380,7 +380,8 @@ def _toured(
     vehicle will sail it searches less than the floor (:func:`_floor_rounds`),
     their points checked for turns on the spot in turn. Lanes
     are cut back by up to :data:`CUT_RADII` times ``cut_m`` (the turning radius) where a way turns back along them
-    (:func:`_cut_turn_backs`; ``None``: never).
+    (:func:`_cut_turn_backs`; ``None``: never), and, at the end, by as much where the route as sailed
+    still strays near land by a lane's end (:func:`_eased`).
 
     Each round only adds to the route, so once the route is longer than
     the shortest laid in full (``shortest``) by more than
@@ -413,7 +414,63 @@ def _toured(
             # The floor's points, and the tour extended to them, are checked in turn.
             now, more = _without_turns_on_the_spot(tour, floored)
             left_out, laid = left_out + more, tour.laid_pct(now[1])
-    return now[1], now[2], laid, left_out
+    eased = _eased(tour, now[1])
+    if eased is not now[1]:
+        laid = tour.laid_pct(eased)
+    return eased, now[2], laid, left_out
+
+
+def _eased(tour: _Tour, parts: list[Part]) -> list[Part]:
+    """The parts with the lane end nearest each place where a vehicle of the radius strays near land cut back.
+
+    A lane runs to the edge of the navigable water, and the way on from
+    its end may turn round a point of the coast there: a vehicle of the
+    turning radius (``tour.cut_m``) swings inside the turn, towards the
+    land. The end of the lane nearest such a place (within
+    :data:`SPIKE_RADII` radii) is cut back by :data:`CUT_RADII` radii and
+    its way laid again from there, so that the turn begins farther off.
+    Kept where the route so cut strays near land in fewer places; else
+    ``parts`` as they are (and where nothing strays, or there is no
+    turning radius).
+    """
+    if tour.as_sailed is None or tour.cut_m is None:
+        return parts
+    _, _, strays = tour.sailed(parts)
+    if not strays:
+        return parts
+    cut = CUT_RADII * tour.cut_m
+    reach = SPIKE_RADII * max(tour.world.spec.resolution, tour.cut_m)
+    new = [dataclasses.replace(p, points=p.points.copy()) for p in parts]
+    ends = [(k, at_end) for k, p in enumerate(new) if p.kind == "lane" and len(p.points) >= 2 for at_end in (True, False)]
+    done: set[tuple[int, bool]] = set()
+    for q in strays:
+        near = [(math.dist(new[k].points[-1 if at_end else 0], q), k, at_end) for k, at_end in ends]
+        d, k, at_end = min(near, default=(math.inf, -1, True))
+        way_k = k + 1 if at_end else k - 1
+        if d > reach or (k, at_end) in done or not 0 <= way_k < len(new) or new[way_k].kind != "way":
+            continue
+        if _cut_end(new, k, way_k, at_end, cut, tour):
+            done.add((k, at_end))
+    if not done:
+        return parts
+    _, _, after = tour.sailed(new)
+    return new if len(after) < len(strays) else parts
+
+
+def _cut_end(parts: list[Part], k: int, way_k: int, at_end: bool, cut: float, tour: _Tour) -> bool:
+    """Cut lane ``k`` back by ``cut`` metres at its end (or start) and lay its way ``way_k`` again from there; whether it was."""
+    pts = parts[k].points if at_end else parts[k].points[::-1]
+    seg = pts[-1] - pts[-2]
+    seg_len = float(np.hypot(*seg))
+    if seg_len <= cut + tour.world.spec.resolution:
+        return False
+    end = pts[-1] - cut * seg / seg_len
+    far = parts[way_k].points[-1] if at_end else parts[way_k].points[0]
+    way = _way_points(tour.finder, (float(end[0]), float(end[1])), (float(far[0]), float(far[1])))
+    lane = np.vstack([pts[:-1], end])
+    parts[k].points = lane if at_end else lane[::-1].copy()
+    parts[way_k].points = way if at_end else way[::-1].copy()
+    return True
 
 
 #: A tour's order: (piece index, way index) in sailing order.
