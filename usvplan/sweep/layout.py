@@ -346,6 +346,14 @@ class _Tour:
         order, estimate = _order(pieces, self.finder, self.start, previous)
         return pieces, _parts(pieces, order, self.finder, self.start, self.cut_m), estimate, order
 
+    @property
+    def spike_m(self) -> float | None:
+        """How near a visit a turn back on the spot, or a stray near land, counts as the visit's, metres
+        (:data:`SPIKE_RADII` turning radii, or cells if more); ``None`` where the route is not sailed at a radius."""
+        if self.as_sailed is None or self.cut_m is None:
+            return None
+        return SPIKE_RADII * max(self.world.spec.resolution, self.cut_m)
+
     def laid_pct(self, parts: list[Part]) -> float:
         """The share of the target the route of ``parts`` searches as laid, percent."""
         return self.meter().add(_route_points(parts)).percent
@@ -433,13 +441,13 @@ def _eased(tour: _Tour, parts: list[Part]) -> list[Part]:
     ``parts`` as they are (and where nothing strays, or there is no
     turning radius).
     """
-    if tour.as_sailed is None or tour.cut_m is None:
+    reach = tour.spike_m
+    if reach is None or tour.cut_m is None:
         return parts
     _, _, strays = tour.sailed(parts)
     if not strays:
         return parts
     cut = CUT_RADII * tour.cut_m
-    reach = SPIKE_RADII * max(tour.world.spec.resolution, tour.cut_m)
     new = [dataclasses.replace(p, points=p.points.copy()) for p in parts]
     ends = [(k, at_end) for k, p in enumerate(new) if p.kind == "lane" and len(p.points) >= 2 for at_end in (True, False)]
     done: set[tuple[int, bool]] = set()
@@ -569,11 +577,11 @@ def _spared(tour: _Tour, now: _Round) -> _Round:
     ``now`` itself where none is left out, or without a turning radius
     (``tour.as_sailed`` or ``tour.cut_m`` ``None``).
     """
-    if tour.as_sailed is None or tour.cut_m is None:
+    reach = tour.spike_m
+    if reach is None:
         return now
     pieces, parts, _, order = now
     res = tour.world.spec.resolution
-    reach = SPIKE_RADII * max(res, tour.cut_m)
     visits = _short_visits(pieces, parts, reach)
     if not visits:
         return now
