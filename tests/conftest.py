@@ -16,12 +16,15 @@ import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+import numpy as np
+import numpy.typing as npt
 import pytest
 from pyproj import CRS
 from shapely.geometry import GeometryCollection, box
 from shapely.geometry.base import BaseGeometry
 
 from usvplan.chart import VectorChart
+from usvplan.coverage import MissedPatch
 from usvplan.grid.spec import grid_spec_for
 from usvplan.io.inputs import LoadedWorld, WorldRequest, load_world
 from usvplan.params import GridParams
@@ -137,3 +140,10 @@ def single_threaded(test: Callable[..., None]) -> Callable[..., None]:
         assert " passed" in proc.stdout, proc.stdout[-3000:]
 
     return wrapper
+
+
+def patch_of(missed: npt.NDArray[np.bool_]) -> MissedPatch:
+    """The cells of ``missed`` (a grid's mask, some of it set) as one missed patch on their bounding box."""
+    r, c = np.nonzero(missed)
+    rows, cols = slice(int(r.min()), int(r.max()) + 1), slice(int(c.min()), int(c.max()) + 1)
+    return MissedPatch(rows=rows, cols=cols, mask=missed[rows, cols])

@@ -10,6 +10,8 @@ from usvplan.coverage import MissedPatch
 from usvplan.fill import gap_targets
 from usvplan.world import GridWorld
 
+from .conftest import patch_of
+
 RADIUS = 50.0
 #: A straight coast along y = 200 m: land to the north of it.
 COAST_Y = 200.0
@@ -22,10 +24,7 @@ def _patch(world: GridWorld, where: Polygon) -> MissedPatch:
     rows, cols = np.indices(world.searchable.shape)
     x, y = spec.xy(rows, cols)
     inside = (x > where.bounds[0]) & (x < where.bounds[2]) & (y > where.bounds[1]) & (y < where.bounds[3])
-    missed = world.searchable & inside
-    r, c = np.nonzero(missed)
-    box_r, box_c = slice(int(r.min()), int(r.max()) + 1), slice(int(c.min()), int(c.max()) + 1)
-    return MissedPatch(rows=box_r, cols=box_c, mask=missed[box_r, box_c])
+    return patch_of(world.searchable & inside)
 
 
 def _cells_xy(world: GridWorld, patch: MissedPatch) -> np.ndarray:

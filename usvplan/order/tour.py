@@ -283,12 +283,17 @@ def solve(problem: TourProblem, *, max_rounds: int = 50, neighbours: int = 12) -
     ParameterError
         ``max_rounds`` below 0, or ``neighbours`` below 1.
     """
+    model, rounds = _checked_model(problem, max_rounds, neighbours)
+    if model is None:
+        return Tour((), 0.0)
+    return _improved(problem, model, *_construct(model), rounds)
+
+
+def _checked_model(problem: TourProblem, max_rounds: int, neighbours: int) -> tuple[_Model | None, int]:
+    """The search's model of ``problem`` (``None`` where it has no cluster) and its rounds, the counts checked as :func:`solve` says."""
     rounds = _checked_count(max_rounds, "max_rounds", 0)
     near = _checked_count(neighbours, "neighbours", 1)
-    if not problem.variants:
-        return Tour((), 0.0)
-    model = _model(problem, near)
-    return _improved(problem, model, *_construct(model), rounds)
+    return (_model(problem, near) if problem.variants else None), rounds
 
 
 def _improved(problem: TourProblem, model: _Model, clusters: IntArray, variants: IntArray, rounds: int) -> Tour:
@@ -325,11 +330,9 @@ def extend(problem: TourProblem, order: Iterable[tuple[int, int]], *, max_rounds
         or a variant, that does not exist.
     """
     steps = _checked_order(problem, order, complete=False)
-    rounds = _checked_count(max_rounds, "max_rounds", 0)
-    near = _checked_count(neighbours, "neighbours", 1)
-    if not problem.variants:
+    model, rounds = _checked_model(problem, max_rounds, neighbours)
+    if model is None:
         return Tour((), 0.0)
-    model = _model(problem, near)
     clusters = np.array([c for c, _ in steps], dtype=np.intp)
     variants = np.array([k for _, k in steps], dtype=np.intp)
     seen = np.zeros(len(problem.variants), dtype=bool)
