@@ -20,6 +20,9 @@ from usvplan.coverage import (
     ROUGH,
     Coverage,
     CoverageMeter,
+    band_counts,
+    bands,
+    box_of,
     measure,
     pod_inverse_cube,
     pod_random,
@@ -195,3 +198,21 @@ def test_gap_filling_searches_what_the_pattern_missed(sample: Path) -> None:
     assert filled.fill.before.percent == pytest.approx(plain.coverage.percent)
     assert len(filled.fill.points) > 0
     assert filled.metrics.length_m > plain.metrics.length_m
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_band_counts_are_the_routes_searched_cells_counted(tiny_world, seed: int) -> None:  # type: ignore[no-untyped-def]
+    """Each route's band burns the cells :func:`searched_mask` finds for it; the counts add them up, in any box."""
+    w = tiny_world(area=box(0, 0, 600, 400), resolution=10.0)
+    rng = np.random.default_rng(seed)
+    routes = [np.cumsum(rng.uniform(-150, 150, size=(int(rng.integers(1, 6)), 2)), axis=0) + (300.0, 200.0) for _ in range(5)]
+    drawn = bands(w, routes, 60.0, ROUGH)
+    alone = [band_counts(w, [g]) for g in drawn]
+    for route, one in zip(routes, alone):
+        np.testing.assert_array_equal(one > 0, searched_mask(w, route, 60.0, ROUGH))
+    total = band_counts(w, drawn)
+    np.testing.assert_array_equal(total, np.sum(alone, axis=0))
+    assert total.max() >= 2
+    # In a box of the grid, and weighted, the same sums.
+    part = box_of(w, drawn[:2])
+    np.testing.assert_array_equal(band_counts(w, drawn[:2], part, [1, 4]), alone[0][part] + 4 * alone[1][part])

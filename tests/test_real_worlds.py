@@ -49,9 +49,9 @@ SAFETY = 20.0
 
 #: Issue 9's bound on route length over A/S for each world's kind.
 BOUND = {"cyclades": 1.15, "turku": 1.9, "builtin-ha-long": 1.15, "builtin-dart": 1.15, "builtin-lower-elbe": 1.15}
-#: Where the plan is over that bound today (A/S ratio measured at stop 30): the test is then an
+#: Where the plan is over that bound today (A/S ratio measured at stop 31): the test is then an
 #: expected failure, strict, so that it says so when the bound is met.
-OVER_BOUND = {"builtin-ha-long": 1.32, "builtin-dart": 1.57, "builtin-lower-elbe": 1.37}
+OVER_BOUND = {"builtin-ha-long": 1.32, "builtin-dart": 1.57, "builtin-lower-elbe": 1.34}
 
 
 def _area_and_chart(name: str) -> tuple[Path, str]:

@@ -10,7 +10,7 @@ import pytest
 import shapely
 from shapely.geometry import LineString, box
 
-from usvplan.coverage import CoverageMeter, MissedPatch
+from usvplan.coverage import CoverageMeter
 from usvplan.errors import PlanningError
 from usvplan.fill import gap_targets
 from usvplan.forked import fork_available
@@ -27,7 +27,7 @@ from usvplan.sweep.cells import decompose, stretches
 from usvplan.sweep.frame import frame_for
 from usvplan.sweep.layout import _percent_of
 
-from .conftest import single_threaded
+from .conftest import patch_of, single_threaded
 
 AREA = box(0.0, 0.0, 1000.0, 600.0)
 ISLAND = box(450.0, 250.0, 550.0, 350.0)
@@ -322,9 +322,7 @@ def test_a_patch_is_searched_as_far_as_the_footprint_reaches(tiny_world) -> None
     x, _ = spec.xy(rows, cols)
     missed = np.zeros_like(world.searchable)
     missed[rows[x > 600.0], cols[x > 600.0]] = True
-    r, c = np.nonzero(missed)
-    box_r, box_c = slice(int(r.min()), int(r.max()) + 1), slice(int(c.min()), int(c.max()) + 1)
-    patch = MissedPatch(rows=box_r, cols=box_c, mask=missed[box_r, box_c])
+    patch = patch_of(missed)
     # The vehicle may be only west of x = 620, the creek's mouth.
     reach = world.navigable & (spec.xy(*np.indices(world.navigable.shape))[0] < 620.0)
     points = gap_targets(world, reach, [patch], 50.0, 100.0, (0.0, 0.0))
@@ -575,3 +573,36 @@ def test_a_lane_end_where_the_vehicle_strays_near_land_is_cut_back(tiny_world) -
     after = {p for ln in eased.lanes for p in (ln.start, ln.end)}
     assert before <= after
     assert route_length(eased) < route_length(first) + 1e-6
+
+
+
+def _point_piece(p: tuple[float, float]) -> layout._Piece:
+    return layout._Piece(entries=(p,), ways=((("gap", None, np.array([p], dtype=np.float64)),),))
+
+
+def _lane_piece(a: tuple[float, float], b: tuple[float, float]) -> layout._Piece:
+    pts = np.array([a, b], dtype=np.float64)
+    return layout._Piece(entries=(a, b), ways=((("lane", None, pts),), (("lane", None, pts[::-1].copy()),)))
+
+
+def test_a_gap_visit_the_lanes_already_search_is_left_out(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    """Two lanes 200 m apart with footprints 100 m either side; one point inside the first lane's band, one in the
+    water the short second lane leaves: the first visit is left out, the second kept, and nothing is searched less."""
+    world = tiny_world(area=box(0, 0, 1000, 400), resolution=10.0, margin=20.0)
+    finder = PathFinder(FollowGrid(world.spec, world.navigable, edge_band_m=world.safety_m))
+    tour = layout._Tour(world, finder, (20.0, 100.0), 100.0, world.searchable, None, None, None, None, None)
+    inside, needed = (500.0, 160.0), (860.0, 300.0)
+    pieces = [_lane_piece((50.0, 100.0), (950.0, 100.0)), _lane_piece((50.0, 300.0), (600.0, 300.0)), _point_piece(inside), _point_piece(needed)]
+    now = tour.round(pieces)
+    assert [pt for p in now[1] if p.kind == "point" for pt in map(tuple, p.points)] != []
+    pruned = layout._unneeded(tour, now)
+    points = {tuple(map(float, p.points[0])) for p in pruned[1] if p.kind == "point"}
+    assert points == {needed}
+    assert len(pruned[0]) == 3 and sorted(k for k, _ in pruned[3]) == [0, 1, 2]
+    # One way, each part beginning where the one before ends, shorter by the visit's detour.
+    for before, after in zip(pruned[1][:-1], pruned[1][1:]):
+        assert math.dist(before.points[-1], after.points[0]) < 1e-9
+    assert layout._length(pruned[1]) < layout._length(now[1]) - 50.0
+    assert tour.laid_pct(pruned[1]) >= tour.laid_pct(now[1]) - 1e-9
+    # Asked again, nothing more to leave out: the round itself.
+    assert layout._unneeded(tour, pruned) is pruned

@@ -36,6 +36,8 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
+import numpy.typing as npt
+import rasterio.enums
 import rasterio.features
 import shapely
 from scipy import ndimage
@@ -130,6 +132,49 @@ def searched_mask(world: GridWorld, route: Points, radius_m: float, precision: B
     # Burned as 0 and 1, so the bytes already are booleans.
     return np.asarray(burned.view(np.bool_))
 
+
+
+#: A box of the grid: its rows and columns.
+Box = tuple[slice, slice]
+
+
+def bands(world: GridWorld, routes: list[Points], radius_m: float, precision: BandPrecision = EXACT) -> list[BaseGeometry]:
+    """Each route's band: the polygon within ``radius_m`` of it, thinned and drawn as :func:`searched_mask` draws it, metres."""
+    lines = []
+    for route in routes:
+        pts = np.vstack([route, route]) if len(route) == 1 else route
+        line = LineString(pts)
+        if len(pts) > 2:
+            line = shapely.simplify(line, world.spec.resolution * precision.thin_cells, preserve_topology=False)
+        lines.append(line)
+    return list(shapely.buffer(np.asarray(lines, dtype=object), radius_m, quad_segs=precision.quad_segs))
+
+
+def box_of(world: GridWorld, polygons: list[BaseGeometry]) -> Box:
+    """The box of the grid's cells that the polygons' bounds take in (empty slices where they miss the grid)."""
+    spec = world.spec
+    minx, miny, maxx, maxy = shapely.total_bounds(np.asarray(polygons, dtype=object))
+    (r0, r1), (c0, c1) = spec.rowcol([minx, maxx], [maxy, miny])
+    r0, c0 = max(int(r0), 0), max(int(c0), 0)
+    r1, c1 = max(min(int(r1) + 1, spec.rows), r0), max(min(int(c1) + 1, spec.cols), c0)
+    return slice(r0, r1), slice(c0, c1)
+
+
+def band_counts(world: GridWorld, polygons: list[BaseGeometry], box: Box | None = None, weights: list[int] | None = None) -> npt.NDArray[np.uint16]:
+    """Over the cells of ``box`` (``None``: the grid), the sum of the ``weights`` (1 each by default) of the polygons
+    each cell's centre lies in: with weights of 1, how many of the bands (:func:`bands`) search it."""
+    spec = world.spec
+    rows, cols = box if box is not None else (slice(0, spec.rows), slice(0, spec.cols))
+    shape = (rows.stop - rows.start, cols.stop - cols.start)
+    w = [1] * len(polygons) if weights is None else weights
+    burn = [(g, k) for g, k in zip(polygons, w) if g is not None and not g.is_empty]
+    if 0 in shape or not burn:
+        return np.zeros(shape, dtype=np.uint16)
+    return np.asarray(rasterio.features.rasterize(
+        burn, out_shape=shape,
+        transform=spec.transform * spec.transform.translation(cols.start, rows.start), fill=0, dtype="uint16",
+        merge_alg=rasterio.enums.MergeAlg.add,
+    ))
 
 @dataclass(frozen=True, eq=False)
 class MissedPatch:

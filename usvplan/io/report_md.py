@@ -166,7 +166,7 @@ def _route(r: Report) -> list[str]:
         f"| Obstacles met | {path.hit_points} (bypasses {(path.bypass_length_m or 0.0) / 1000:.2f} km) |",
         f"| Turns over 30° | {path.turns} |",
         f"| Closest approach to an obstacle | {_m(safety.min_clearance_m, 1)} (safety distance {safety.safety_m:g} m) |",
-        f"| Sharpest turn | {turning.max_turn_deg if turning.max_turn_deg is not None else '-'}° |",
+        f"| Sharpest turn | {'-' if turning.max_turn_deg is None else f'{turning.max_turn_deg:.1f}°'} |",
         f"| Turning radius {turning.turn_radius_m:g} m held | {'yes' if turning.satisfied else 'no'} |",
         *_sailed(turning.sailed_at_radius, safety.safety_m),
         f"| Outside the search area | {(path.outside_area_length_m or 0.0) / 1000:.2f} km, at most {_m(path.outside_area_max_m)} |",

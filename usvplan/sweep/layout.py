@@ -44,10 +44,11 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+import numpy.typing as npt
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from usvplan.coverage import ROUGH, Coverage, CoverageMeter
+from usvplan.coverage import ROUGH, Coverage, CoverageMeter, band_counts, bands, box_of
 from usvplan.errors import PlanningError
 from usvplan.fill import gap_targets
 from usvplan.forked import SharedLeast, side_by_side
@@ -379,7 +380,8 @@ def _toured(
     added while patches are missed, :data:`GAP_ROUNDS` of them, and more up
     to :data:`MAX_GAP_ROUNDS` while the route searches less than
     :data:`GAP_AIM_PCT` of ``aim`` (``None``: the target), the water gap
-    points can search. With ``as_sailed`` (and a turning radius), the gap
+    points can search. The visits whose water the rounds' later ways came
+    to search anyway are then left out (:func:`_unneeded`). With ``as_sailed`` (and a turning radius), the gap
     points and short lanes where the route as sailed would turn back on the
     spot, or stray nearer land than the safety distance, are then left out
     (:func:`_without_turns_on_the_spot`); and where the laid route
@@ -411,6 +413,9 @@ def _toured(
     if rounds is None:
         return None
     now, laid = rounds
+    pruned = _unneeded(tour, now)
+    if pruned is not now:
+        now, laid = pruned, tour.laid_pct(pruned[1])
     spared, left_out = _without_turns_on_the_spot(tour, now)
     if spared is not now:
         now, laid = spared, tour.laid_pct(spared[1])
@@ -558,6 +563,120 @@ def _without_turns_on_the_spot(tour: _Tour, now: _Round) -> tuple[_Round, int]:
         now = spared
     return now, left_out
 
+
+
+#: A gap visit is left out where the water it alone searches is less than this share of what a lane as
+#: long as the way it adds would search (:func:`_unneeded`). Over the 29 benchmark worlds 0.05 made the
+#: routes 0.33 % shorter in all (0.02: 0.11 %), coverage at most 0.15 of a point lower (``docs/benchmarks.md``).
+UNNEEDED_SHARE = 0.05
+
+
+def _unneeded(tour: _Tour, now: _Round) -> _Round:
+    """The round without the gap visits that search almost nothing the rest of the route does not.
+
+    A round's points lie in the patches the route before it missed; the
+    tour is then solved again, and its new ways, or the next round's
+    visits, often pass through those patches themselves. A visit is left
+    out, its ways in and out replaced by the shortest way past it, where
+    the water only its ways search is less than :data:`UNNEEDED_SHARE` of
+    what a lane as long as the way it saves would search. The visits are
+    taken from the route's end back, each against the route as the ones
+    after it left it. ``now`` itself where none is left out.
+    """
+    pieces, parts, estimate, order = now
+    gaps = {(float(p.ways[0][0][2][0, 0]), float(p.ways[0][0][2][0, 1])): k for k, p in enumerate(pieces) if p.kind == "gap"}
+    if not gaps:
+        return now
+    drawn = bands(tour.world, [p.points for p in parts], tour.radius, ROUGH)
+    # Signed: a band drawn again in another box may, at a cell's edge, burn one cell differently.
+    count = band_counts(tour.world, drawn).astype(np.int32)
+    new, drop, saved_all = list(parts), set(), 0.0
+    for j in range(len(new) - 2, 0, -1):
+        k = gaps.get((float(new[j].points[0, 0]), float(new[j].points[0, 1]))) if new[j].kind == "point" else None
+        if k is None or new[j - 1].kind != "way" or new[j + 1].kind != "way":
+            continue
+        past = _way_past(tour, new, drawn, count, j)
+        if past is not None:
+            new[j - 1 : j + 2] = [Part("way", past[0], way_kind=new[j + 1].way_kind)]
+            drawn[j - 1 : j + 2] = [past[1]]
+            drop.add(k)
+            saved_all += past[2]
+    if not drop:
+        return now
+    index = np.cumsum([k not in drop for k in range(len(pieces))]) - 1
+    kept = [p for k, p in enumerate(pieces) if k not in drop]
+    # A way past may turn back along the lane it joins, as any way the tour lays: cut as :func:`_parts` cuts
+    # (on copies: the round's parts stay as they are).
+    ways = [dataclasses.replace(p, points=p.points.copy()) for p in new]
+    ways = _cut_turn_backs(ways, tour.finder.grid, None if tour.cut_m is None else CUT_RADII * tour.cut_m)
+    return kept, ways, None if estimate is None else estimate - saved_all, [(int(index[k]), v) for k, v in order if k not in drop]
+
+
+
+def _way_past(
+    tour: _Tour, parts: list[Part], drawn: list[BaseGeometry], count: npt.NDArray[np.int32], j: int
+) -> tuple[Points, BaseGeometry, float] | None:
+    """The way past the visit of point part ``j``, its band and the metres it saves, where the visit is not needed; else ``None``.
+
+    ``drawn`` are the parts' bands and ``count`` how many of them search each
+    cell: where the visit is left out, ``count`` is updated (its bands
+    taken off, the way past's put on).
+    """
+    world, width = tour.world, 2.0 * tour.radius
+    a, b = parts[j - 1].points[0], parts[j + 1].points[-1]
+    there = length(parts[j - 1].points) + length(parts[j + 1].points)
+    # First without drawing: the way past is no shorter than straight, and round the point all three of
+    # the visit's bands search. Where what only they search there is worth more than straight would save, it stays.
+    if _alone_round(world, count, tour.target, parts[j].points[0], (a, b), tour.radius) >= UNNEEDED_SHARE * width * (there - math.dist(a, b)):
+        return None
+    direct = _way_points(tour.finder, (float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
+    saved = there - length(direct)
+    if saved <= 0.0 or _turns_back_at_lane(parts, j, direct):
+        return None
+    (past,) = bands(world, [direct], tour.radius, ROUGH)
+    # The visit's three bands weigh one each, the way past's four: in the sum, below 4 is the visit's own count.
+    near = drawn[j - 1 : j + 2] + [past]
+    box = box_of(world, near)
+    both = band_counts(world, near, box, [1, 1, 1, 4])
+    mine = both & 3
+    alone = (mine > 0) & (count[box] == mine) & (both < 4) & tour.target[box]
+    if float(np.count_nonzero(alone)) * world.spec.cell_area_m2 >= UNNEEDED_SHARE * width * saved:
+        return None
+    count[box] += (both >= 4).astype(np.int32) - mine
+    return direct, past, saved
+
+
+def _turns_back_at_lane(parts: list[Part], j: int, way: Points) -> bool:
+    """Whether ``way``, in place of the visit of part ``j`` and its ways, turns back along the lane it leaves or joins.
+
+    Such a way runs along the lane's own line to its end and reverses there
+    (a loop of the turning radius, which the vehicle sails off the route):
+    the visit's point, to one side, had made the lane's end a corner.
+    """
+    def back(u: Points, v: Points) -> bool:
+        nu, nv = float(np.hypot(*u)), float(np.hypot(*v))
+        return nu > 1e-9 and nv > 1e-9 and float(u @ v) / (nu * nv) < TURN_BACK_COS
+
+    before = parts[j - 2] if j >= 2 else None
+    after = parts[j + 2] if j + 2 < len(parts) else None
+    if before is not None and before.kind == "lane" and len(before.points) >= 2 and back(before.points[-1] - before.points[-2], way[1] - way[0]):
+        return True
+    return after is not None and after.kind == "lane" and len(after.points) >= 2 and back(way[-1] - way[-2], after.points[1] - after.points[0])
+
+def _alone_round(world: GridWorld, count: npt.NDArray[np.int32], target: Mask, p: Points, past: tuple[Points, Points], radius: float) -> float:
+    """The water of ``target`` within ``radius`` of gap point ``p`` that only its visit's three bands search (by ``count``),
+    nor the straight line ``past`` would, square metres."""
+    spec = world.spec
+    (r0, r1), (c0, c1) = spec.rowcol([p[0] - radius, p[0] + radius], [p[1] + radius, p[1] - radius])
+    r0, c0, r1, c1 = max(int(r0), 0), max(int(c0), 0), min(int(r1) + 1, spec.rows), min(int(c1) + 1, spec.cols)
+    rows, cols = np.mgrid[r0:r1, c0:c1]
+    x, y = spec.xy(rows, cols)
+    near = (x - p[0]) ** 2 + (y - p[1]) ** 2 <= radius * radius
+    a, b = past
+    ab = b - a
+    t = np.clip(((x - a[0]) * ab[0] + (y - a[1]) * ab[1]) / max(float(ab @ ab), 1e-12), 0.0, 1.0)
+    near &= (x - a[0] - t * ab[0]) ** 2 + (y - a[1] - t * ab[1]) ** 2 > radius * radius
+    return float(np.count_nonzero(near & (count[r0:r1, c0:c1] == 3) & target[r0:r1, c0:c1])) * spec.cell_area_m2
 
 #: How many times the route as sailed is checked for visits to leave out (:func:`_without_turns_on_the_spot`).
 SPARE_CHECKS = 3
