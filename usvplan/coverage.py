@@ -133,7 +133,6 @@ def searched_mask(world: GridWorld, route: Points, radius_m: float, precision: B
     return np.asarray(burned.view(np.bool_))
 
 
-
 #: A box of the grid: its rows and columns.
 Box = tuple[slice, slice]
 
@@ -160,7 +159,9 @@ def box_of(world: GridWorld, polygons: list[BaseGeometry]) -> Box:
     return slice(r0, r1), slice(c0, c1)
 
 
-def band_counts(world: GridWorld, polygons: list[BaseGeometry], box: Box | None = None, weights: list[int] | None = None) -> npt.NDArray[np.uint16]:
+def band_counts(
+    world: GridWorld, polygons: list[BaseGeometry], box: Box | None = None, weights: list[int] | None = None
+) -> npt.NDArray[np.uint16]:
     """Over the cells of ``box`` (``None``: the grid), the sum of the ``weights`` (1 each by default) of the polygons
     each cell's centre lies in: with weights of 1, how many of the bands (:func:`bands`) search it."""
     spec = world.spec
@@ -175,6 +176,7 @@ def band_counts(world: GridWorld, polygons: list[BaseGeometry], box: Box | None 
         transform=spec.transform * spec.transform.translation(cols.start, rows.start), fill=0, dtype="uint16",
         merge_alg=rasterio.enums.MergeAlg.add,
     ))
+
 
 @dataclass(frozen=True, eq=False)
 class MissedPatch:

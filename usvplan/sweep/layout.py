@@ -381,8 +381,9 @@ def _toured(
     to :data:`MAX_GAP_ROUNDS` while the route searches less than
     :data:`GAP_AIM_PCT` of ``aim`` (``None``: the target), the water gap
     points can search. The visits whose water the rounds' later ways came
-    to search anyway are then left out (:func:`_unneeded`). With ``as_sailed`` (and a turning radius), the gap
-    points and short lanes where the route as sailed would turn back on the
+    to search anyway are then left out (:func:`_unneeded`; for a turning
+    radius ``cut_m`` of up to :data:`UNNEEDED_MAX_TURN` footprint radii).
+    With ``as_sailed`` (and a turning radius), the gap points and short lanes where the route as sailed would turn back on the
     spot, or stray nearer land than the safety distance, are then left out
     (:func:`_without_turns_on_the_spot`); and where the laid route
     searches less than :data:`SAILED_LOSS_PCT` over :data:`SAILED_FLOOR_PCT`
@@ -413,7 +414,7 @@ def _toured(
     if rounds is None:
         return None
     now, laid = rounds
-    pruned = _unneeded(tour, now)
+    pruned = _unneeded(tour, now) if cut_m is None or cut_m <= UNNEEDED_MAX_TURN * radius else now
     if pruned is not now:
         now, laid = pruned, tour.laid_pct(pruned[1])
     spared, left_out = _without_turns_on_the_spot(tour, now)
@@ -564,11 +565,15 @@ def _without_turns_on_the_spot(tour: _Tour, now: _Round) -> tuple[_Round, int]:
     return now, left_out
 
 
-
 #: A gap visit is left out where the water it alone searches is less than this share of what a lane as
 #: long as the way it adds would search (:func:`_unneeded`). Over the 29 benchmark worlds 0.05 made the
-#: routes 0.33 % shorter in all (0.02: 0.11 %), coverage at most 0.15 of a point lower (``docs/benchmarks.md``).
+#: routes 0.24 % shorter in all, coverage at most 0.19 of a point lower (0.02: 0.11 % shorter; ``docs/benchmarks.md``).
 UNNEEDED_SHARE = 0.05
+#: ...where the vehicle's turning radius is at most this share of the footprint's (the default's 17.7 m
+#: against 141 m: 0.13). The rule judges the route as laid, and a wider turn's arcs cut the corners at
+#: which the ways past would search: with 40 m (0.28), three of nine plans searched up to 0.92 of a
+#: point less as sailed (Stockholm 98.59 to 97.67 %) or grew 3.4 % (Turku).
+UNNEEDED_MAX_TURN = 0.2
 
 
 def _unneeded(tour: _Tour, now: _Round) -> _Round:
@@ -612,7 +617,6 @@ def _unneeded(tour: _Tour, now: _Round) -> _Round:
     return kept, ways, None if estimate is None else estimate - saved_all, [(int(index[k]), v) for k, v in order if k not in drop]
 
 
-
 def _way_past(
     tour: _Tour, parts: list[Part], drawn: list[BaseGeometry], count: npt.NDArray[np.int32], j: int
 ) -> tuple[Points, BaseGeometry, float] | None:
@@ -627,7 +631,8 @@ def _way_past(
     there = length(parts[j - 1].points) + length(parts[j + 1].points)
     # First without drawing: the way past is no shorter than straight, and round the point all three of
     # the visit's bands search. Where what only they search there is worth more than straight would save, it stays.
-    if _alone_round(world, count, tour.target, parts[j].points[0], (a, b), tour.radius) >= UNNEEDED_SHARE * width * (there - math.dist(a, b)):
+    most = there - math.dist(a, b)
+    if _alone_round(world, count, tour.target, parts[j].points[0], (a, b), tour.radius) >= UNNEEDED_SHARE * width * most:
         return None
     direct = _way_points(tour.finder, (float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
     saved = there - length(direct)
@@ -663,7 +668,10 @@ def _turns_back_at_lane(parts: list[Part], j: int, way: Points) -> bool:
         return True
     return after is not None and after.kind == "lane" and len(after.points) >= 2 and back(way[-1] - way[-2], after.points[1] - after.points[0])
 
-def _alone_round(world: GridWorld, count: npt.NDArray[np.int32], target: Mask, p: Points, past: tuple[Points, Points], radius: float) -> float:
+
+def _alone_round(
+    world: GridWorld, count: npt.NDArray[np.int32], target: Mask, p: Points, past: tuple[Points, Points], radius: float
+) -> float:
     """The water of ``target`` within ``radius`` of gap point ``p`` that only its visit's three bands search (by ``count``),
     nor the straight line ``past`` would, square metres."""
     spec = world.spec
@@ -677,6 +685,7 @@ def _alone_round(world: GridWorld, count: npt.NDArray[np.int32], target: Mask, p
     t = np.clip(((x - a[0]) * ab[0] + (y - a[1]) * ab[1]) / max(float(ab @ ab), 1e-12), 0.0, 1.0)
     near &= (x - a[0] - t * ab[0]) ** 2 + (y - a[1] - t * ab[1]) ** 2 > radius * radius
     return float(np.count_nonzero(near & (count[r0:r1, c0:c1] == 3) & target[r0:r1, c0:c1])) * spec.cell_area_m2
+
 
 #: How many times the route as sailed is checked for visits to leave out (:func:`_without_turns_on_the_spot`).
 SPARE_CHECKS = 3
