@@ -606,3 +606,22 @@ def test_a_gap_visit_the_lanes_already_search_is_left_out(tiny_world) -> None:  
     assert tour.laid_pct(pruned[1]) >= tour.laid_pct(now[1]) - 1e-9
     # Asked again, nothing more to leave out: the round itself.
     assert layout._unneeded(tour, pruned) is pruned
+
+
+
+def test_gap_visits_are_left_out_only_for_a_turning_radius_under_a_fifth_of_the_footprints(tiny_world) -> None:  # type: ignore[no-untyped-def]
+    """The same lanes and points toured in full: the visit inside a lane's band is left out for a vehicle that pivots
+    or turns on 15 m (0.15 of the 100 m footprint), and kept for one that turns on 30 m (0.3), whose arcs the laid route does not show."""
+    world = tiny_world(area=box(0, 0, 1000, 400), resolution=10.0, margin=20.0)
+    finder = PathFinder(FollowGrid(world.spec, world.navigable, edge_band_m=world.safety_m))
+    inside = (500.0, 160.0)
+    pieces = [_lane_piece((50.0, 100.0), (950.0, 100.0)), _lane_piece((50.0, 300.0), (600.0, 300.0)), _point_piece(inside)]
+    visited = {}
+    for turn in (None, 15.0, 30.0):
+        got = layout._toured(world, pieces, finder, (20.0, 100.0), 100.0, world.searchable, cut_m=turn)
+        assert got is not None
+        visited[turn] = {tuple(map(float, p.points[0])) for p in got[0] if p.kind == "point"}
+    # The two radii lie either side of the limit, for this footprint.
+    assert 15.0 < layout.UNNEEDED_MAX_TURN * 100.0 < 30.0
+    assert inside not in visited[None] and inside not in visited[15.0]
+    assert inside in visited[30.0]
