@@ -151,8 +151,13 @@ def bands(world: GridWorld, routes: list[Points], radius_m: float, precision: Ba
 
 def box_of(world: GridWorld, polygons: list[BaseGeometry]) -> Box:
     """The box of the grid's cells that the polygons' bounds take in (empty slices where they miss the grid)."""
+    return cell_box(world, tuple(shapely.total_bounds(np.asarray(polygons, dtype=object))))
+
+
+def cell_box(world: GridWorld, bounds: tuple[float, float, float, float]) -> Box:
+    """The box of the grid's cells that ``(minx, miny, maxx, maxy)`` (metres) takes in, clipped to the grid."""
     spec = world.spec
-    minx, miny, maxx, maxy = shapely.total_bounds(np.asarray(polygons, dtype=object))
+    minx, miny, maxx, maxy = bounds
     (r0, r1), (c0, c1) = spec.rowcol([minx, maxx], [maxy, miny])
     r0, c0 = max(int(r0), 0), max(int(c0), 0)
     r1, c1 = max(min(int(r1) + 1, spec.rows), r0), max(min(int(c1) + 1, spec.cols), c0)

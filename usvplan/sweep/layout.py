@@ -48,7 +48,15 @@ import numpy.typing as npt
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from usvplan.coverage import ROUGH, Coverage, CoverageMeter, band_counts, bands, box_of
+from usvplan.coverage import (
+    ROUGH,
+    Coverage,
+    CoverageMeter,
+    band_counts,
+    bands,
+    box_of,
+    cell_box,
+)
 from usvplan.errors import PlanningError
 from usvplan.fill import gap_targets
 from usvplan.forked import SharedLeast, side_by_side
@@ -589,7 +597,7 @@ def _unneeded(tour: _Tour, now: _Round) -> _Round:
     after it left it. ``now`` itself where none is left out.
     """
     pieces, parts, estimate, order = now
-    gaps = {(float(p.ways[0][0][2][0, 0]), float(p.ways[0][0][2][0, 1])): k for k, p in enumerate(pieces) if p.kind == "gap"}
+    gaps = _gap_index(pieces)
     if not gaps:
         return now
     drawn = bands(tour.world, [p.points for p in parts], tour.radius, ROUGH)
@@ -608,13 +616,12 @@ def _unneeded(tour: _Tour, now: _Round) -> _Round:
             saved_all += past[2]
     if not drop:
         return now
-    index = np.cumsum([k not in drop for k in range(len(pieces))]) - 1
-    kept = [p for k, p in enumerate(pieces) if k not in drop]
+    kept, kept_order = _without_pieces(pieces, order, drop)
     # A way past may turn back along the lane it joins, as any way the tour lays: cut as :func:`_parts` cuts
     # (on copies: the round's parts stay as they are).
     ways = [dataclasses.replace(p, points=p.points.copy()) for p in new]
     ways = _cut_turn_backs(ways, tour.finder.grid, None if tour.cut_m is None else CUT_RADII * tour.cut_m)
-    return kept, ways, None if estimate is None else estimate - saved_all, [(int(index[k]), v) for k, v in order if k not in drop]
+    return kept, ways, None if estimate is None else estimate - saved_all, kept_order
 
 
 def _way_past(
@@ -675,8 +682,8 @@ def _alone_round(
     """The water of ``target`` within ``radius`` of gap point ``p`` that only its visit's three bands search (by ``count``),
     nor the straight line ``past`` would, square metres."""
     spec = world.spec
-    (r0, r1), (c0, c1) = spec.rowcol([p[0] - radius, p[0] + radius], [p[1] + radius, p[1] - radius])
-    r0, c0, r1, c1 = max(int(r0), 0), max(int(c0), 0), min(int(r1) + 1, spec.rows), min(int(c1) + 1, spec.cols)
+    box = cell_box(world, (p[0] - radius, p[1] - radius, p[0] + radius, p[1] + radius))
+    (r0, r1), (c0, c1) = (box[0].start, box[0].stop), (box[1].start, box[1].stop)
     rows, cols = np.mgrid[r0:r1, c0:c1]
     x, y = spec.xy(rows, cols)
     near = (x - p[0]) ** 2 + (y - p[1]) ** 2 <= radius * radius
@@ -684,7 +691,7 @@ def _alone_round(
     ab = b - a
     t = np.clip(((x - a[0]) * ab[0] + (y - a[1]) * ab[1]) / max(float(ab @ ab), 1e-12), 0.0, 1.0)
     near &= (x - a[0] - t * ab[0]) ** 2 + (y - a[1] - t * ab[1]) ** 2 > radius * radius
-    return float(np.count_nonzero(near & (count[r0:r1, c0:c1] == 3) & target[r0:r1, c0:c1])) * spec.cell_area_m2
+    return float(np.count_nonzero(near & (count[box] == 3) & target[box])) * spec.cell_area_m2
 
 
 #: How many times the route as sailed is checked for visits to leave out (:func:`_without_turns_on_the_spot`).
@@ -733,15 +740,24 @@ def _spared(tour: _Tour, now: _Round) -> _Round:
         drop = {k for k in drop if pieces[k].kind == "gap"}
     if not drop:
         return now
+    return tour.round(*_without_pieces(pieces, order, drop))
+
+
+def _without_pieces(pieces: list[_Piece], order: _Order, drop: set[int]) -> tuple[list[_Piece], _Order]:
+    """The pieces but those in ``drop``, and ``order`` without them, in the kept pieces' indices."""
     index = np.cumsum([k not in drop for k in range(len(pieces))]) - 1
-    kept = [p for k, p in enumerate(pieces) if k not in drop]
-    return tour.round(kept, [(int(index[k]), v) for k, v in order if k not in drop])
+    return [p for k, p in enumerate(pieces) if k not in drop], [(int(index[k]), v) for k, v in order if k not in drop]
+
+
+def _gap_index(pieces: list[_Piece]) -> dict[XY, int]:
+    """Each gap piece's index, by its point (metres): how a route's point parts are told as the tour's pieces."""
+    return {(float(p.ways[0][0][2][0, 0]), float(p.ways[0][0][2][0, 1])): k for k, p in enumerate(pieces) if p.kind == "gap"}
 
 
 def _short_visits(pieces: list[_Piece], parts: list[Part], reach_m: float) -> list[tuple[int, int, Points]]:
     """The parts that visit a piece of the tour briefly: its gap points, and the lanes no longer than ``reach_m``
     that are pieces by themselves; each with its piece and its middle (metres)."""
-    gaps = {(float(p.ways[0][0][2][0, 0]), float(p.ways[0][0][2][0, 1])): k for k, p in enumerate(pieces) if p.kind == "gap"}
+    gaps = _gap_index(pieces)
     lanes = {id(p.ways[0][0][1]): k for k, p in enumerate(pieces) if p.kind == "lane" and len(p.ways[0]) == 1}
     out = []
     for j, part in enumerate(parts):
